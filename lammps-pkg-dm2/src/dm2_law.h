@@ -1,0 +1,108 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   DM2 package for LAMMPS: the interaction law of one pair of elements.
+
+   This file knows nothing of LAMMPS, neighbour lists or MPI. It holds the
+   DM2 law of Yano & Horie, Phys. Rev. B 59, 13672 (1999), Sec. II:
+   bond states (Table I), central potential force (Eq. 5), temperature
+   dependent tension yield (Fig. 3b), elastic-perfectly-plastic shear
+   resistance (Fig. 3c), Coulomb friction, central and tangential damping
+   at the contact point (Eq. 6), and the energy each of them dissipates.
+   The pair style (pair_dm2.cpp) only loops over neighbours and tallies.
+------------------------------------------------------------------------- */
+
+#ifndef DM2_LAW_H
+#define DM2_LAW_H
+
+namespace DM2 {
+
+// per-pair history slots (kept by LAMMPS' fix NEIGH_HISTORY)
+// the fix negates every value when it stores the partner's copy, so scalar
+// slots are read through fabs() and only the vector slots carry a sign
+enum HistorySlot {
+  H_LINK = 0,    // 1 = linked, 0 = not linked
+  H_DTX = 1,     // elastic tangential displacement of j relative to i
+  H_DTY = 2,     //   at the contact point (shear spring / friction spring)
+  H_DTZ = 3,
+  H_DPL = 4,     // plastic stretch of the bond from tension yield (>= 0)
+  H_GPL = 5,     // accumulated plastic shear strain (>= 0)
+  H_FDX = 6,     // damping force on i of the previous step, for the
+  H_FDY = 7,     //   dissipated work of the velocity-Verlet kicks
+  H_FDZ = 8,
+  NHIST = 9
+};
+
+// what happened to the pair's link in this step
+enum Event { EV_NONE = 0, EV_LINK = 1, EV_BREAK_TENSION = 2, EV_BREAK_SHEAR = 3 };
+
+struct Coeffs {
+  // central potential, Eq. (5)
+  double alpha = 0.0;    // energy (per unit depth in 2D)
+  double m = 1.0, n = 2.0;
+  double r0 = 0.0, rmin = 0.0, rmax = 0.0;
+  // damping, Eq. (6)
+  double cn = 0.0;       // central damping coefficient (mass/time)
+  double ct = 0.0;       // tangential damping coefficient (mass/time)
+  // shear resistance of linked pairs and friction spring of contacts
+  double kt = 0.0;       // tangential stiffness (force/distance)
+  double gammay = -1.0;  // yield shear strain; < 0: no shear yield
+  double gammares = -1.0;// accumulated plastic shear strain at break; < 0: never
+  double mu = 0.0;       // Coulomb friction coefficient of unlinked contacts
+  // tension yield
+  double rs = -1.0;      // distance at which the tension plateau starts; < 0: rmax
+  double tmelt = 0.0;    // temperature where the yield force vanishes; 0: no T dependence
+
+  // derived by setup()
+  double fpre = 0.0;     // alpha m n / (r0 (n - m))
+  double epre = 0.0;     // alpha / (n - m)
+  double fys = 0.0;      // tensile central force at rs (the 0 K yield force)
+  double xpeak = 0.0;    // r/r0 of the largest tensile force
+  double kn = 0.0;       // U''(r0) = alpha m n / r0^2
+  bool m1n2 = false;     // integer-power fast path m = 1, n = 2
+
+  // compute the derived values; returns nullptr or a message naming the
+  // first inconsistent coefficient
+  const char *setup();
+};
+
+// central potential force (positive = repulsive) and energy U(r) + alpha,
+// i.e. measured from the bonded equilibrium U(r0) = -alpha
+double central_force(const Coeffs &c, double r);
+double central_energy(const Coeffs &c, double r);
+// tension yield force at pair temperature temp (0 K value when tmelt = 0)
+double yield_force(const Coeffs &c, double temp);
+// r at which the tensile force of the bond equals f (r0 <= r <= xpeak r0)
+double tensile_root(const Coeffs &c, double f);
+
+struct PairState {
+  // geometry: del = x_j - x_i, r = |del|, radii of i and j
+  double del[3] = {0.0, 0.0, 0.0};
+  double r = 0.0;
+  double radi = 0.0, radj = 0.0;
+  // velocities and angular velocities
+  double vi[3] = {0.0, 0.0, 0.0}, vj[3] = {0.0, 0.0, 0.0};
+  double wi[3] = {0.0, 0.0, 0.0}, wj[3] = {0.0, 0.0, 0.0};
+  double temp = 0.0;     // pair temperature for the yield force
+  double dt = 0.0;       // time step (for history increments and dissipation)
+  int setup = 0;         // 1 at the start of a run: forces from the stored state,
+                         //   no increment of the tangential displacement
+};
+
+struct PairResult {
+  double f[3];           // total force on i (j gets -f)
+  double ti[3], tj[3];   // torques on i and j
+  double fcentral;       // central potential force, positive = repulsive
+  double epot;           // potential energy of the pair after the step
+  double ediss;          // energy dissipated by the pair in this step
+  int linked;            // link state after the step
+  int event;             // Event
+  int active;            // 1 if the pair keeps history (linked or in contact)
+};
+
+// Advance the pair by one step: update its history hist[NHIST] and return
+// forces, torques, energies. hist of a pair never seen before is all zero.
+// Returns after zeroing everything for pairs that do not interact.
+void compute_pair(const Coeffs &c, const PairState &s, double *hist, PairResult &out);
+
+}    // namespace DM2
+
+#endif

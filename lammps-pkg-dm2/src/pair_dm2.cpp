@@ -1,0 +1,697 @@
+/* ----------------------------------------------------------------------
+   DM2 package for LAMMPS: pair_style dm2
+   The law of one pair lives in dm2_law.cpp; this file loops over the
+   neighbour list, keeps the per-pair state in LAMMPS' neighbour history,
+   and tallies forces, torques, energy, virial and dissipation.
+------------------------------------------------------------------------- */
+
+#include "pair_dm2.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "fix_dummy.h"
+#include "fix_dm2_history.h"
+#include "force.h"
+#include "memory.h"
+#include "modify.h"
+#include "neigh_list.h"
+#include "neighbor.h"
+#include "update.h"
+
+#include <cmath>
+#include <cstring>
+
+using namespace LAMMPS_NS;
+using namespace DM2;
+
+static constexpr double SAFE_DT_FRACTION = 0.25;
+static constexpr int NPVECTOR = 4;
+static constexpr double BIG = 1.0e300;
+
+/* ---------------------------------------------------------------------- */
+
+PairDM2::PairDM2(LAMMPS *lmp) : Pair(lmp)
+{
+  single_enable = 1;
+  restartinfo = 1;
+  no_virial_fdotr_compute = 1;
+  centroidstressflag = CENTROID_NOTAVAIL;
+  beyond_contact = 1;                 // links are kept beyond contact distance
+  nondefault_history_transfer = 1;    // link flag and plastic values are not negated
+  comm_reverse = 2;
+
+  single_extra = 1;
+  svector = new double[single_extra];
+  nextra = NPVECTOR;
+  pvector = new double[nextra];
+  for (int k = 0; k < nextra; ++k) pvector[k] = 0.0;
+
+  cut_global = 0.0;
+  rlink = 0.0;
+  contactsq = nullptr;
+  linkinit_pending = linkinit_done = 0;
+  gb_used = 0;
+  ntp1 = 0;
+  nmax = 0;
+  ediss_atom = nlink_atom = nullptr;
+  ediss_cum = nbreak_cum = nlink_cum = 0.0;
+  record_events_flag = 0;
+
+  // placeholder so that the history fix keeps its place in the fix list
+  fix_history = nullptr;
+  fix_dummy = dynamic_cast<FixDummy *>(
+      modify->add_fix("NEIGH_HISTORY_DM2_DUMMY" + std::to_string(instance_me) + " all DUMMY"));
+}
+
+/* ---------------------------------------------------------------------- */
+
+PairDM2::~PairDM2()
+{
+  if (copymode) return;
+  delete[] svector;
+  delete[] pvector;
+  if (!fix_history)
+    modify->delete_fix("NEIGH_HISTORY_DM2_DUMMY" + std::to_string(instance_me));
+  else
+    modify->delete_fix("NEIGH_HISTORY_DM2" + std::to_string(instance_me));
+  if (allocated) {
+    memory->destroy(setflag);
+    memory->destroy(cutsq);
+    memory->destroy(contactsq);
+  }
+  memory->destroy(ediss_atom);
+  memory->destroy(nlink_atom);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void PairDM2::allocate()
+{
+  allocated = 1;
+  const int np1 = ntp1 = atom->ntypes + 1;
+  memory->create(setflag, np1, np1, "pair:setflag");
+  for (int i = 1; i < np1; i++)
+    for (int j = i; j < np1; j++) setflag[i][j] = 0;
+  memory->create(cutsq, np1, np1, "pair:cutsq");
+  memory->create(contactsq, np1, np1, "pair:contactsq");
+  coeff_table.assign(2 * np1 * np1, Coeffs());
+}
+
+/* ---------------------------------------------------------------------- */
+
+void PairDM2::grow_peratom()
+{
+  if (atom->nmax > nmax) {
+    nmax = atom->nmax;
+    memory->destroy(ediss_atom);
+    memory->destroy(nlink_atom);
+    memory->create(ediss_atom, nmax, "pair:ediss_atom");
+    memory->create(nlink_atom, nmax, "pair:nlink_atom");
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void PairDM2::compute(int eflag, int vflag)
+{
+  ev_init(eflag, vflag);
+  grow_peratom();
+
+  double **x = atom->x;
+  double **v = atom->v;
+  double **f = atom->f;
+  double **omega = atom->omega;
+  double **torque = atom->torque;
+  double *radius = atom->radius;
+  double *temperature = atom->temperature_flag ? atom->temperature : nullptr;
+  tagint *tag = atom->tag;
+  tagint *mol = atom->molecule_flag ? atom->molecule : nullptr;
+  int *type = atom->type;
+  const int nlocal = atom->nlocal;
+  const int nall = nlocal + atom->nghost;
+  const int newton_pair = force->newton_pair;
+  const int nclear = newton_pair ? nall : nlocal;
+  for (int i = 0; i < nclear; i++) ediss_atom[i] = nlink_atom[i] = 0.0;
+
+  // in setup (start of a run, positions unchanged) the stored history is
+  // used as it is, with no increment
+  PairState s;
+  s.dt = update->dt;
+  s.setup = update->setupflag;
+
+  const int inum = list->inum;
+  const int *ilist = list->ilist;
+  const int *numneigh = list->numneigh;
+  int **firstneigh = list->firstneigh;
+  int **firsttouch = fix_history->firstflag;
+  double **firsthist = fix_history->firstvalue;
+  const int linkinit = linkinit_pending;
+  const double rlinksq = rlink * rlink;
+  double nlinks_now = 0.0;
+  PairResult out;
+
+  for (int ii = 0; ii < inum; ii++) {
+    const int i = ilist[ii];
+    const int itype = type[i];
+    const int *jlist = firstneigh[i];
+    const int jnum = numneigh[i];
+    int *touch = firsttouch[i];
+    double *allhist = firsthist[i];
+
+    for (int jj = 0; jj < jnum; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      double *hist = &allhist[NHIST * jj];
+      s.del[0] = x[j][0] - x[i][0];
+      s.del[1] = x[j][1] - x[i][1];
+      s.del[2] = x[j][2] - x[i][2];
+      const double rsq = s.del[0] * s.del[0] + s.del[1] * s.del[1] + s.del[2] * s.del[2];
+
+      if (linkinit && !touch[jj] && rsq < rlinksq) hist[H_LINK] = 1.0;
+      // pairs that neither are linked nor touch cannot interact beyond r0
+      if (!touch[jj] && hist[H_LINK] == 0.0 && rsq > contactsq[itype][type[j]]) continue;
+
+      const int gb = (mol && mol[i] != mol[j]) ? 1 : 0;
+      const Coeffs &c = coeff_table[index(itype, type[j], gb)];
+      s.r = sqrt(rsq);
+      s.radi = radius[i];
+      s.radj = radius[j];
+      for (int k = 0; k < 3; ++k) {
+        s.vi[k] = v[i][k];
+        s.vj[k] = v[j][k];
+        s.wi[k] = omega[i][k];
+        s.wj[k] = omega[j][k];
+      }
+      s.temp = temperature ? 0.5 * (temperature[i] + temperature[j]) : 0.0;
+
+      compute_pair(c, s, hist, out);
+      touch[jj] = out.active;
+      if (!out.active && out.ediss == 0.0) continue;
+
+      const double factor = (newton_pair || j < nlocal) ? 1.0 : 0.5;
+      if (out.event) {
+        if (out.event == EV_LINK) {
+          nlink_cum += factor;
+        } else {
+          nbreak_cum += factor;
+          if (record_events_flag && (newton_pair || j < nlocal || tag[i] < tag[j])) {
+            BreakEvent e;
+            e.time = update->atime + (update->ntimestep - update->atimestep) * update->dt;
+            e.id1 = tag[i];
+            e.id2 = tag[j];
+            for (int k = 0; k < 3; ++k) e.x[k] = x[i][k] + 0.5 * s.del[k];
+            e.gb = gb;
+            e.kind = out.event;
+            event_list.push_back(e);
+          }
+        }
+      }
+      ediss_cum += factor * out.ediss;
+      ediss_atom[i] += 0.5 * out.ediss;
+      if (out.linked) {
+        nlink_atom[i] += 1.0;
+        nlinks_now += factor;
+      }
+      if (newton_pair || j < nlocal) {
+        ediss_atom[j] += 0.5 * out.ediss;
+        if (out.linked) nlink_atom[j] += 1.0;
+      }
+      if (!out.active) continue;
+
+      f[i][0] += out.f[0];
+      f[i][1] += out.f[1];
+      f[i][2] += out.f[2];
+      torque[i][0] += out.ti[0];
+      torque[i][1] += out.ti[1];
+      torque[i][2] += out.ti[2];
+      if (newton_pair || j < nlocal) {
+        f[j][0] -= out.f[0];
+        f[j][1] -= out.f[1];
+        f[j][2] -= out.f[2];
+        torque[j][0] += out.tj[0];
+        torque[j][1] += out.tj[1];
+        torque[j][2] += out.tj[2];
+      }
+      if (evflag)
+        ev_tally_xyz(i, j, nlocal, newton_pair, out.epot, 0.0, out.f[0], out.f[1], out.f[2],
+                     -s.del[0], -s.del[1], -s.del[2]);
+    }
+  }
+
+  if (newton_pair) comm->reverse_comm(this);
+  if (linkinit) {
+    linkinit_pending = 0;
+    linkinit_done = 1;
+  }
+
+  pvector[0] = ediss_cum;
+  pvector[1] = nbreak_cum;
+  pvector[2] = nlink_cum;
+  pvector[3] = nlinks_now;
+}
+
+/* ----------------------------------------------------------------------
+   pair_style dm2 cutoff [link/init rlink]
+------------------------------------------------------------------------- */
+
+void PairDM2::settings(int narg, char **arg)
+{
+  if (narg < 1) utils::missing_cmd_args(FLERR, "pair_style dm2", error);
+  cut_global = utils::numeric(FLERR, arg[0], false, lmp);
+  if (cut_global <= 0.0)
+    error->all(FLERR, "Pair style dm2 cutoff must be > 0, got {}", arg[0]);
+
+  int iarg = 1;
+  while (iarg < narg) {
+    if (strcmp(arg[iarg], "link/init") == 0) {
+      if (iarg + 2 > narg) utils::missing_cmd_args(FLERR, "pair_style dm2 link/init", error);
+      rlink = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (rlink <= 0.0)
+        error->all(FLERR, "Pair style dm2 link/init distance must be > 0, got {}", arg[iarg + 1]);
+      if (rlink > cut_global)
+        error->all(FLERR, "Pair style dm2 link/init distance {} exceeds the cutoff {}", rlink,
+                   cut_global);
+      if (linkinit_done) {
+        if (comm->me == 0)
+          error->warning(FLERR, "Pair style dm2 link/init ignored: the initial links were made "
+                                "before (restart or earlier run) and are kept as they are");
+      } else {
+        linkinit_pending = 1;
+      }
+      iarg += 2;
+    } else {
+      error->all(FLERR, "Unknown pair_style dm2 keyword {}: allowed is link/init", arg[iarg]);
+    }
+  }
+
+  // a later cutoff must still cover every rmax set before
+  if (allocated) {
+    for (auto &c : coeff_table)
+      if (c.alpha > 0.0 && c.rmax > cut_global)
+        error->all(FLERR, "Pair style dm2 cutoff {} is less than an rmax {} set by pair_coeff",
+                   cut_global, c.rmax);
+  }
+}
+
+/* ----------------------------------------------------------------------
+   pair_coeff I J alpha m n r0 rmin rmax cn [keyword value ...]
+------------------------------------------------------------------------- */
+
+void PairDM2::coeff(int narg, char **arg)
+{
+  if (narg < 9) utils::missing_cmd_args(FLERR, "pair_coeff dm2", error);
+  if (!allocated) allocate();
+
+  int ilo, ihi, jlo, jhi;
+  utils::bounds(FLERR, arg[0], 1, atom->ntypes, ilo, ihi, error);
+  utils::bounds(FLERR, arg[1], 1, atom->ntypes, jlo, jhi, error);
+
+  Coeffs c;
+  c.alpha = utils::numeric(FLERR, arg[2], false, lmp);
+  c.m = utils::numeric(FLERR, arg[3], false, lmp);
+  c.n = utils::numeric(FLERR, arg[4], false, lmp);
+  c.r0 = utils::numeric(FLERR, arg[5], false, lmp);
+  c.rmin = utils::numeric(FLERR, arg[6], false, lmp);
+  c.rmax = utils::numeric(FLERR, arg[7], false, lmp);
+  c.cn = utils::numeric(FLERR, arg[8], false, lmp);
+
+  // grain-boundary values: < 0 means "same as the interior"
+  double gb_alpha = -1.0, gb_rmax = -1.0, gb_rs = -1.0, gb_kt = -1.0;
+  double gb_gammay = -1.0, gb_gammares = -1.0;
+  int gb_given = 0;
+
+  int iarg = 9;
+  while (iarg < narg) {
+    const std::string key = arg[iarg];
+    if (iarg + 2 > narg) utils::missing_cmd_args(FLERR, "pair_coeff dm2 " + key, error);
+    const double val = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+    if (val < 0.0)
+      error->all(FLERR, "Pair_coeff dm2 {} must be >= 0, got {}", key, arg[iarg + 1]);
+    if (key == "ct") c.ct = val;
+    else if (key == "kt") c.kt = val;
+    else if (key == "gammay") c.gammay = val;
+    else if (key == "gammares") c.gammares = val;
+    else if (key == "mu") c.mu = val;
+    else if (key == "rs") c.rs = val;
+    else if (key == "tmelt") c.tmelt = val;
+    else if (key.compare(0, 3, "gb/") == 0) {
+      gb_given = 1;
+      if (key == "gb/alpha") gb_alpha = val;
+      else if (key == "gb/rmax") gb_rmax = val;
+      else if (key == "gb/rs") gb_rs = val;
+      else if (key == "gb/kt") gb_kt = val;
+      else if (key == "gb/gammay") gb_gammay = val;
+      else if (key == "gb/gammares") gb_gammares = val;
+      else
+        error->all(FLERR, "Unknown pair_coeff dm2 keyword {}: allowed grain-boundary keywords are "
+                          "gb/alpha gb/rmax gb/rs gb/kt gb/gammay gb/gammares", key);
+    } else
+      error->all(FLERR, "Unknown pair_coeff dm2 keyword {}: allowed are ct kt gammay gammares "
+                        "mu rs tmelt and gb/alpha gb/rmax gb/rs gb/kt gb/gammay gb/gammares",
+                 key);
+    iarg += 2;
+  }
+
+  Coeffs g = c;
+  if (gb_alpha >= 0.0) g.alpha = gb_alpha;
+  if (gb_rmax >= 0.0) {
+    g.rmax = gb_rmax;
+    if (gb_rs < 0.0 && c.rs < 0.0) g.rs = -1.0;    // rs follows rmax unless given
+  }
+  if (gb_rs >= 0.0) g.rs = gb_rs;
+  if (gb_kt >= 0.0) g.kt = gb_kt;
+  if (gb_gammay >= 0.0) g.gammay = gb_gammay;
+  if (gb_gammares >= 0.0) g.gammares = gb_gammares;
+
+  const char *msg = c.setup();
+  if (msg) error->all(FLERR, "Pair_coeff dm2 {} {}: {}", arg[0], arg[1], msg);
+  msg = g.setup();
+  if (msg) error->all(FLERR, "Pair_coeff dm2 {} {} grain-boundary values: {}", arg[0], arg[1], msg);
+  const double rmaxall = c.rmax > g.rmax ? c.rmax : g.rmax;
+  if (cut_global < rmaxall)
+    error->all(FLERR, "Pair_coeff dm2 {} {}: rmax {} exceeds the pair_style cutoff {}", arg[0],
+               arg[1], rmaxall, cut_global);
+  if (gb_given) gb_used = 1;
+
+  int count = 0;
+  for (int i = ilo; i <= ihi; i++) {
+    for (int j = MAX(jlo, i); j <= jhi; j++) {
+      coeff_table[index(i, j, 0)] = c;
+      coeff_table[index(i, j, 1)] = g;
+      setflag[i][j] = 1;
+      count++;
+    }
+  }
+  if (count == 0) error->all(FLERR, "Incorrect args for pair coefficients");
+}
+
+/* ---------------------------------------------------------------------- */
+
+void PairDM2::init_style()
+{
+  if (!atom->radius_flag || !atom->rmass_flag || !atom->omega_flag || !atom->torque_flag)
+    error->all(FLERR, "Pair style dm2 requires atom attributes radius, rmass, omega and torque "
+                      "(atom_style sphere)");
+  if (comm->ghost_velocity == 0)
+    error->all(FLERR, "Pair style dm2 requires ghost atoms to store velocity: "
+                      "use comm_modify vel yes");
+  if (gb_used && !atom->molecule_flag)
+    error->all(FLERR, "Pair style dm2 grain-boundary (gb/) coefficients need molecule IDs: use "
+                      "fix property/atom mol ghost yes, or an atom style with molecule IDs");
+  for (int i = 1; i <= atom->ntypes; i++)
+    for (int j = i; j <= atom->ntypes; j++)
+      if (setflag[i][j]) {
+        const Coeffs &c = coeff_table[index(i, j, 0)];
+        const Coeffs &g = coeff_table[index(i, j, 1)];
+        if ((c.tmelt > 0.0 || g.tmelt > 0.0) && !atom->temperature_flag)
+          error->all(FLERR, "Pair style dm2 tmelt needs a per-atom temperature: use "
+                            "fix property/atom temperature ghost yes (or fix dm2/heat)");
+      }
+
+  // a plain half list out to the cutoff; every pair in it may keep history
+  neighbor->add_request(this, NeighConst::REQ_DEFAULT);
+
+  if (fix_history == nullptr) {
+    auto cmd =
+        fmt::format("NEIGH_HISTORY_DM2{} all DM2_NEIGH_HISTORY {}", instance_me, (int) NHIST);
+    fix_history = dynamic_cast<FixNeighHistory *>(
+        modify->replace_fix("NEIGH_HISTORY_DM2_DUMMY" + std::to_string(instance_me), cmd, 1));
+    fix_history->pair = this;
+    fix_history->use_bit_flag = 0;
+  } else {
+    fix_history = dynamic_cast<FixNeighHistory *>(
+        modify->get_fix_by_id("NEIGH_HISTORY_DM2" + std::to_string(instance_me)));
+    if (!fix_history) error->all(FLERR, "Could not find pair dm2 fix neigh history ID");
+    fix_history->use_bit_flag = 0;
+  }
+
+  check_timestep();
+}
+
+/* ----------------------------------------------------------------------
+   print the stable time step of the stiffest pair and warn above a safe fraction
+   Gershgorin bound on the largest frequency of a lattice of z neighbours:
+   omega^2 <= 2 z k / M, with k the largest of U''(r0) and 2.5 kt (rotation),
+   and the explicit-damping bound dt <= M / (z cn)
+------------------------------------------------------------------------- */
+
+void PairDM2::check_timestep()
+{
+  double mlocal = BIG;
+  for (int i = 0; i < atom->nlocal; i++) mlocal = MIN(mlocal, atom->rmass[i]);
+  double mmin;
+  MPI_Allreduce(&mlocal, &mmin, 1, MPI_DOUBLE, MPI_MIN, world);
+  if (mmin >= BIG || mmin <= 0.0) return;
+
+  double kmax = 0.0, cmax = 0.0;
+  for (const auto &c : coeff_table) {
+    if (c.alpha <= 0.0) continue;
+    kmax = MAX(kmax, MAX(c.kn, 2.5 * c.kt));
+    cmax = MAX(cmax, MAX(c.cn, c.ct));
+  }
+  if (kmax <= 0.0) return;
+  const double z = (domain->dimension == 2) ? 6.0 : 12.0;
+  const double dt_elastic = 2.0 / sqrt(2.0 * z * kmax / mmin);
+  const double dt_damp = cmax > 0.0 ? mmin / (z * cmax) : BIG;
+  const double dt_crit = MIN(dt_elastic, dt_damp);
+  if (comm->me == 0)
+    utils::logmesg(lmp,
+                   "Pair dm2 stable time step: {:.4g} (elastic {:.4g}, damping {:.4g}); "
+                   "time step {:.4g} is {:.3g} of it\n",
+                   dt_crit, dt_elastic, dt_damp < BIG ? dt_damp : INFINITY, update->dt,
+                   update->dt / dt_crit);
+  if (update->dt > SAFE_DT_FRACTION * dt_crit && comm->me == 0)
+    error->warning(FLERR, "Pair dm2: time step {:.4g} exceeds {} of the stable bound {:.4g}",
+                   update->dt, SAFE_DT_FRACTION, dt_crit);
+}
+
+/* ---------------------------------------------------------------------- */
+
+double PairDM2::init_one(int i, int j)
+{
+  if (setflag[i][j] == 0)
+    error->all(FLERR, "Pair style dm2 has no mixing rule: set pair_coeff {} {} explicitly", i, j);
+  coeff_table[index(j, i, 0)] = coeff_table[index(i, j, 0)];
+  coeff_table[index(j, i, 1)] = coeff_table[index(i, j, 1)];
+  // contact range of unlinked pairs (r0); links are kept out to rmax <= cutoff
+  const Coeffs &c = coeff_table[index(i, j, 0)];
+  const Coeffs &g = coeff_table[index(i, j, 1)];
+  const double rc = MAX(c.r0, g.r0);
+  contactsq[j][i] = contactsq[i][j] = rc * rc;
+  return cut_global;
+}
+
+/* ---------------------------------------------------------------------- */
+
+static constexpr int NCOEFF = 14;
+
+static void pack_coeffs(const Coeffs &c, double *buf)
+{
+  const double v[NCOEFF] = {c.alpha, c.m,  c.n,        c.r0,  c.rmin, c.rmax, c.cn,
+                            c.ct,    c.kt, c.gammay,   c.gammares, c.mu, c.rs, c.tmelt};
+  for (int k = 0; k < NCOEFF; ++k) buf[k] = v[k];
+}
+
+static void unpack_coeffs(const double *buf, Coeffs &c)
+{
+  c.alpha = buf[0];
+  c.m = buf[1];
+  c.n = buf[2];
+  c.r0 = buf[3];
+  c.rmin = buf[4];
+  c.rmax = buf[5];
+  c.cn = buf[6];
+  c.ct = buf[7];
+  c.kt = buf[8];
+  c.gammay = buf[9];
+  c.gammares = buf[10];
+  c.mu = buf[11];
+  c.rs = buf[12];
+  c.tmelt = buf[13];
+  c.setup();
+}
+
+void PairDM2::write_restart(FILE *fp)
+{
+  write_restart_settings(fp);
+  double buf[2 * NCOEFF];
+  for (int i = 1; i <= atom->ntypes; i++)
+    for (int j = i; j <= atom->ntypes; j++) {
+      fwrite(&setflag[i][j], sizeof(int), 1, fp);
+      if (setflag[i][j]) {
+        pack_coeffs(coeff_table[index(i, j, 0)], buf);
+        pack_coeffs(coeff_table[index(i, j, 1)], buf + NCOEFF);
+        fwrite(buf, sizeof(double), 2 * NCOEFF, fp);
+      }
+    }
+}
+
+void PairDM2::read_restart(FILE *fp)
+{
+  read_restart_settings(fp);
+  allocate();
+  const int me = comm->me;
+  double buf[2 * NCOEFF];
+  for (int i = 1; i <= atom->ntypes; i++)
+    for (int j = i; j <= atom->ntypes; j++) {
+      if (me == 0) utils::sfread(FLERR, &setflag[i][j], sizeof(int), 1, fp, nullptr, error);
+      MPI_Bcast(&setflag[i][j], 1, MPI_INT, 0, world);
+      if (setflag[i][j]) {
+        if (me == 0) utils::sfread(FLERR, buf, sizeof(double), 2 * NCOEFF, fp, nullptr, error);
+        MPI_Bcast(buf, 2 * NCOEFF, MPI_DOUBLE, 0, world);
+        unpack_coeffs(buf, coeff_table[index(i, j, 0)]);
+        unpack_coeffs(buf + NCOEFF, coeff_table[index(i, j, 1)]);
+      }
+    }
+}
+
+void PairDM2::write_restart_settings(FILE *fp)
+{
+  fwrite(&cut_global, sizeof(double), 1, fp);
+  fwrite(&rlink, sizeof(double), 1, fp);
+  const int done = linkinit_done || linkinit_pending ? 1 : 0;
+  fwrite(&done, sizeof(int), 1, fp);
+  fwrite(&gb_used, sizeof(int), 1, fp);
+}
+
+void PairDM2::read_restart_settings(FILE *fp)
+{
+  if (comm->me == 0) {
+    utils::sfread(FLERR, &cut_global, sizeof(double), 1, fp, nullptr, error);
+    utils::sfread(FLERR, &rlink, sizeof(double), 1, fp, nullptr, error);
+    utils::sfread(FLERR, &linkinit_done, sizeof(int), 1, fp, nullptr, error);
+    utils::sfread(FLERR, &gb_used, sizeof(int), 1, fp, nullptr, error);
+  }
+  MPI_Bcast(&cut_global, 1, MPI_DOUBLE, 0, world);
+  MPI_Bcast(&rlink, 1, MPI_DOUBLE, 0, world);
+  MPI_Bcast(&linkinit_done, 1, MPI_INT, 0, world);
+  MPI_Bcast(&gb_used, 1, MPI_INT, 0, world);
+  linkinit_pending = 0;
+}
+
+/* ----------------------------------------------------------------------
+   the history of the partner: tangential displacement reversed, the rest kept
+------------------------------------------------------------------------- */
+
+void PairDM2::transfer_history(double *source, double *target, int, int)
+{
+  target[H_LINK] = source[H_LINK];
+  target[H_DTX] = -source[H_DTX];
+  target[H_DTY] = -source[H_DTY];
+  target[H_DTZ] = -source[H_DTZ];
+  target[H_DPL] = source[H_DPL];
+  target[H_GPL] = source[H_GPL];
+  target[H_FDX] = -source[H_FDX];
+  target[H_FDY] = -source[H_FDY];
+  target[H_FDZ] = -source[H_FDZ];
+}
+
+/* ----------------------------------------------------------------------
+   force and energy of one pair in its present state, history left unchanged
+   fforce: central + normal damping force along del = x_i - x_j, divided by r
+   svector[0]: 1 if linked
+------------------------------------------------------------------------- */
+
+double PairDM2::single(int i, int j, int itype, int jtype, double rsq, double, double,
+                       double &fforce)
+{
+  fforce = 0.0;
+  svector[0] = 0.0;
+  double hist[NHIST] = {};
+
+  // find the stored history of the pair in the half list (either direction)
+  bool found = false;
+  if (list && fix_history) {
+    const int *jlist = list->firstneigh[i];
+    for (int jj = 0; jj < list->numneigh[i] && !found; jj++)
+      if ((jlist[jj] & NEIGHMASK) == j) {
+        for (int k = 0; k < NHIST; ++k) hist[k] = fix_history->firstvalue[i][NHIST * jj + k];
+        found = true;
+      }
+    if (!found && j < atom->nlocal) {
+      jlist = list->firstneigh[j];
+      for (int jj = 0; jj < list->numneigh[j] && !found; jj++)
+        if ((jlist[jj] & NEIGHMASK) == i) {
+          transfer_history(&fix_history->firstvalue[j][NHIST * jj], hist, jtype, itype);
+          found = true;
+        }
+    }
+  }
+
+  double **x = atom->x;
+  PairState s;
+  for (int k = 0; k < 3; ++k) {
+    s.del[k] = x[j][k] - x[i][k];
+    s.vi[k] = atom->v[i][k];
+    s.vj[k] = atom->v[j][k];
+    s.wi[k] = atom->omega[i][k];
+    s.wj[k] = atom->omega[j][k];
+  }
+  s.r = sqrt(rsq);
+  s.radi = atom->radius[i];
+  s.radj = atom->radius[j];
+  s.temp = atom->temperature_flag ? 0.5 * (atom->temperature[i] + atom->temperature[j]) : 0.0;
+  s.dt = update->dt;
+  s.setup = 1;
+  const int gb = (atom->molecule_flag && atom->molecule[i] != atom->molecule[j]) ? 1 : 0;
+
+  PairResult out;
+  compute_pair(coeff_table[index(itype, jtype, gb)], s, hist, out);
+  if (!out.active) return 0.0;
+  // component of the force on i along n = (x_j - x_i)/r, turned into LAMMPS' fforce
+  double fn = 0.0;
+  for (int k = 0; k < 3; ++k) fn += out.f[k] * s.del[k];
+  fforce = -fn / rsq;
+  svector[0] = out.linked;
+  return out.epot;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void *PairDM2::extract(const char *str, int &dim)
+{
+  dim = 0;
+  if (strcmp(str, "cut_global") == 0) return (void *) &cut_global;
+  if (strcmp(str, "rlink") == 0) return (void *) &rlink;
+  if (strcmp(str, "ediss_cumulative") == 0) return (void *) &ediss_cum;
+  // per-atom arrays of the last force computation (length nlocal)
+  dim = 1;
+  if (strcmp(str, "ediss_atom") == 0) return (void *) ediss_atom;
+  if (strcmp(str, "nlink_atom") == 0) return (void *) nlink_atom;
+  return nullptr;
+}
+
+/* ---------------------------------------------------------------------- */
+
+int PairDM2::pack_reverse_comm(int n, int first, double *buf)
+{
+  int m = 0;
+  const int last = first + n;
+  for (int i = first; i < last; i++) {
+    buf[m++] = ediss_atom[i];
+    buf[m++] = nlink_atom[i];
+  }
+  return m;
+}
+
+void PairDM2::unpack_reverse_comm(int n, int *list, double *buf)
+{
+  int m = 0;
+  for (int i = 0; i < n; i++) {
+    const int j = list[i];
+    ediss_atom[j] += buf[m++];
+    nlink_atom[j] += buf[m++];
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+double PairDM2::memory_usage()
+{
+  double bytes = Pair::memory_usage();
+  bytes += 2.0 * nmax * sizeof(double);
+  bytes += (double) coeff_table.size() * sizeof(Coeffs);
+  bytes += (double) event_list.capacity() * sizeof(BreakEvent);
+  return bytes;
+}

@@ -1,0 +1,74 @@
+"""Small LAMMPS decks shared by the DM2 tests: copper elements on a dense hexagonal lattice.
+
+Values follow ../shared/MODEL.md: element diameter d = 1 um, mass M = rho0 (sqrt(3)/2) d^2 (1 m
+depth), alpha = 53.4 mJ per metre (calibrated sound speed), m = 1, n = 2, rmin = 0.9 r0,
+rmax = 1.01 r0, C_n = 25.9 kg/s (89 m/s impact).
+"""
+
+import math
+
+D = 1.0e-6                                # element diameter = r0 (m)
+MASS = 8930.0 * math.sqrt(3.0) / 2.0 * D * D   # kg per metre of depth
+ALPHA = 53.4e-3                           # J per metre of depth
+CN = 25.9                                 # kg/s
+RMIN = 0.9 * D
+RMAX = 1.01 * D
+KB = 1.380649e-23
+
+
+MASS3 = 8930.0 * D ** 3 / math.sqrt(2.0)  # 3D: FCC packing of spheres of diameter d has rho0
+
+
+def temperature_for_vrms(vrms, dim=2):
+    """LAMMPS temperature (translational) that gives an rms speed vrms to the elements."""
+    mass = MASS if dim == 2 else MASS3
+    return mass * vrms * vrms / (dim * KB)
+
+
+def hex_lattice(nx, ny, boundary="p p p", newton="on", cutoff=1.1e-6, extra_coeff="",
+                cn=CN, alpha=ALPHA, rmax=RMAX, link=True, dim=2):
+    """Header of a deck: a periodic nx x ny dense hexagonal lattice of copper elements, pair dm2.
+
+    Lattice: a1 = (d, 0), a2 = (0, sqrt(3) d) with two basis atoms, so the box is commensurate
+    and every element has six neighbours at exactly r0.
+    """
+    link_kw = f" link/init {1.005 * D}" if link else ""
+    if dim == 3:
+        lattice = f"lattice fcc {D * math.sqrt(2.0)}\n"
+        region = f"region box block 0 {nx} 0 {ny} 0 {ny}\n"
+        mass = MASS3
+        alpha, cn = alpha * D, cn * D               # per metre of depth -> per element
+        header = "units si\ndimension 3\n"
+        integrate = "fix nve all nve/sphere\n"
+    else:
+        lattice = (f"lattice custom {D} a1 1 0 0 a2 0 {math.sqrt(3.0)} 0 a3 0 0 1 "
+                   "basis 0 0 0 basis 0.5 0.5 0\n")
+        region = f"region box block 0 {nx} 0 {ny} -0.5 0.5\n"
+        mass = MASS
+        header = "units si\ndimension 2\n"
+        integrate = "fix nve all nve/sphere disc\nfix 2d all enforce2d\n"
+    return (
+        header
+        + f"boundary {boundary}\n"
+        "atom_style sphere\n"
+        "atom_modify map array\n"
+        "comm_modify vel yes\n"
+        f"newton {newton}\n"
+        + lattice + region
+        + "create_box 1 box\n"
+        "create_atoms 1 box\n"
+        f"set type 1 mass {mass}\n"
+        f"set type 1 diameter {D}\n"
+        f"pair_style dm2 {cutoff}{link_kw}\n"
+        f"pair_coeff 1 1 {alpha} 1 2 {D} {RMIN} {rmax} {cn} {extra_coeff}\n"
+        "neighbor 2.0e-7 bin\n"
+        "neigh_modify delay 0 every 1 check yes\n"
+        + integrate
+        + "compute dm2 all pair dm2\n"
+    )
+
+
+def central_force(r, alpha=ALPHA, m=1.0, n=2.0, r0=D):
+    """Eq. (5) written out here, independently of the C++: positive = repulsive."""
+    x = r / r0
+    return alpha * m * n / (r0 * (n - m)) * (x ** -(n + 1) - x ** -(m + 1))
