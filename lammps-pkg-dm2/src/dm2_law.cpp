@@ -146,9 +146,12 @@ void compute_pair(const Coeffs &c, const PairState &s, double *hist, PairResult 
     dp = gpl = 0.0;
     out.event = EV_LINK;
   }
-  // Table I: a linked pair breaks when r > rmax; its stored energy is released
+  // Table I: a linked pair breaks when r > rmax; its stored energy is released.
+  // The bond's force acted until the middle of the last drift (its last half
+  // kick), so the energy it leaves behind is U at the midpoint of the drift
+  // (second order in dt; U at the end of the drift would be first order)
   if (linked && r > c.rmax) {
-    out.ediss += central_energy(c, r - dp) + espring_old + wprev;
+    out.ediss += central_energy(c, r - dp - 0.5 * vnn * dinc) + espring_old + wprev;
     out.event = EV_BREAK_TENSION;
     zero_history(hist);
     out.linked = 0;
@@ -189,7 +192,8 @@ void compute_pair(const Coeffs &c, const PairState &s, double *hist, PairResult 
     const double mag = std::sqrt(dot3(dt, dt));
     if (mag > lim) {
       const double scale = lim / mag;
-      out.ediss += 0.5 * c.kt * (mag * mag - lim * lim);
+      // the force applied was the capped one: the slip dissipates cap x slip
+      out.ediss += c.kt * lim * (mag - lim);
       for (int k = 0; k < 3; ++k) dt[k] *= scale;
       gpl += (mag - lim) * rinv;
       if (c.gammares >= 0.0 && gpl > c.gammares) {
@@ -222,7 +226,7 @@ void compute_pair(const Coeffs &c, const PairState &s, double *hist, PairResult 
       const double cap = yield_force(c, s.temp);
       if (-fc > cap) {
         const double ry = tensile_root(c, cap);
-        out.ediss += central_energy(c, reff) - central_energy(c, ry);
+        out.ediss += cap * (reff - ry);    // plastic stretch at the yield force
         dp = r - ry;
         reff = ry;
         fc = -cap;
@@ -241,7 +245,7 @@ void compute_pair(const Coeffs &c, const PairState &s, double *hist, PairResult 
     const double lim = c.mu * fnormal / c.kt;
     const double mag = std::sqrt(dot3(dt, dt));
     if (mag > lim) {
-      out.ediss += 0.5 * c.kt * (mag * mag - lim * lim);
+      out.ediss += c.kt * lim * (mag - lim);    // Coulomb slip at the capped force
       const double scale = mag > 0.0 ? lim / mag : 0.0;
       for (int k = 0; k < 3; ++k) dt[k] *= scale;
     }

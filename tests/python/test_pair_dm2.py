@@ -84,8 +84,11 @@ def test_energy_conserved_without_damping_second_order(make_lammps):
 def test_energy_with_damping_balanced_by_dissipation(make_lammps):
     """KE + PE + dissipated stays at its initial value with copper's C_n = 25.9 kg/s.
 
-    The tally of the damping work is exact for velocity Verlet's two half kicks, so the bound
-    1e-3 KE0 holds with a wide margin (measured 2e-6) while > 99 % of KE0 is dissipated.
+    The tally of the damping work is the work of velocity Verlet's two half kicks, so sampled
+    every 100 steps the bound 1e-3 KE0 holds with a wide margin (measured 2e-6) while > 99 % of
+    KE0 is dissipated. (Within the first ~10 steps, when the damping power is highest, E read at
+    a full step carries the integrator's O(dt^2 |F|^2/m) offset, 3e-3 KE0 at step 1; it is
+    second order and gone once the motion is damped: see the weak-damping test for the order.)
     """
     errors = []
     for dt in (DT, DT / 2):
@@ -97,17 +100,19 @@ def test_energy_with_damping_balanced_by_dissipation(make_lammps):
     assert max(errors) < 1.0e-3, errors
 
 
-def test_energy_with_weak_damping_converges(make_lammps):
-    """C_n = 2.59 kg/s (10x weaker): the motion decays over the run, E stays within 1e-3 KE0,
-    and the error falls when dt is halved (measured 1.5e-4 -> 7.6e-5: the largest error is at
-    the start, where the damping power is highest)."""
+def test_energy_with_weak_damping_second_order(make_lammps):
+    """C_n = 2.59 kg/s (10x weaker than copper's, so the motion decays over ~1 ns instead of
+    0.05 ns): sampled every 0.1 ns over the 2 ns in which the damping works, E stays within
+    1e-3 KE0 and the error falls ~4x when dt is halved (measured 7.2e-4, 1.8e-4, 4.5e-5 at
+    1e-11, 5e-12, 2.5e-12 s): the damping work is integrated to second order."""
     errors = []
     for dt in (DT, DT / 2):
-        nsteps = int(round(1.0e-7 / dt))
+        nsteps = int(round(2.0e-9 / dt))
         lmp = thermal_lattice(make_lammps, dt, cn=CN / 10)
-        rows = energies(lmp, nsteps, every=nsteps // 100)
+        rows = energies(lmp, nsteps, every=nsteps // 20)
         errors.append(relative_energy_error(rows))
-    assert errors[0] < 1.0e-3 and errors[1] < 0.7 * errors[0], errors
+    assert errors[0] < 1.0e-3, errors
+    assert 3.0 < errors[0] / errors[1] < 5.5, errors
 
 
 def test_energy_conserved_3d_fcc(make_lammps):
