@@ -16,6 +16,10 @@
 
 #include "compute_dm2_atom.h"
 #include "compute_dm2_break_local.h"
+#include "compute_dm2_energy.h"
+#include "compute_dm2_strain_atom.h"
+#include "compute_dm2_stress_atom.h"
+#include "fix_dm2_heat.h"
 #include "fix_dm2_history.h"
 #include "pair_dm2.h"
 
@@ -58,6 +62,13 @@ const StyleEntry STYLES[] = {
      &fixlike_creator<ComputeDM2Atom>},
     {"compute", "dm2/break/local", "DM2 broken links, one row per event", nullptr,
      &fixlike_creator<ComputeDM2BreakLocal>},
+    {"compute", "dm2/stress/atom", "DM2 per-element stress of Eq. (1)", nullptr,
+     &fixlike_creator<ComputeDM2StressAtom>},
+    {"compute", "dm2/strain/atom", "DM2 per-element strain and rotation rate, Eqs. (3)-(4)",
+     nullptr, &fixlike_creator<ComputeDM2StrainAtom>},
+    {"compute", "dm2/energy", "DM2 energy balance", nullptr, &fixlike_creator<ComputeDM2Energy>},
+    {"fix", "dm2/heat", "DM2 element temperature: dissipation and conduction", nullptr,
+     &fixlike_creator<FixDM2Heat>},
     {"fix", "DM2_NEIGH_HISTORY", "DM2 per-pair history (internal, created by pair dm2)", nullptr,
      &fixlike_creator<FixDM2History>},
 };

@@ -18,6 +18,7 @@
 #include "modify.h"
 #include "neigh_list.h"
 #include "neighbor.h"
+#include "math_const.h"
 #include "update.h"
 
 #include <cmath>
@@ -25,6 +26,7 @@
 
 using namespace LAMMPS_NS;
 using namespace DM2;
+using MathConst::MY_PI4;
 
 static constexpr double SAFE_DT_FRACTION = 0.25;
 static constexpr int NPVECTOR = 4;
@@ -40,7 +42,7 @@ PairDM2::PairDM2(LAMMPS *lmp) : Pair(lmp)
   centroidstressflag = CENTROID_NOTAVAIL;
   beyond_contact = 1;                 // links are kept beyond contact distance
   nondefault_history_transfer = 1;    // link flag and plastic values are not negated
-  comm_reverse = 2;
+  comm_reverse = 2 + 9;    // dissipation, links, and the stress when requested
 
   single_extra = 1;
   svector = new double[single_extra];
@@ -56,6 +58,9 @@ PairDM2::PairDM2(LAMMPS *lmp) : Pair(lmp)
   ntp1 = 0;
   nmax = 0;
   ediss_atom = nlink_atom = nullptr;
+  sigma_atom = nullptr;
+  stress_step = -1;
+  stress_flag = reverse_stress = 0;
   ediss_cum = nbreak_cum = nlink_cum = 0.0;
   record_events_flag = 0;
 
@@ -83,6 +88,7 @@ PairDM2::~PairDM2()
   }
   memory->destroy(ediss_atom);
   memory->destroy(nlink_atom);
+  memory->destroy(sigma_atom);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -109,7 +115,12 @@ void PairDM2::grow_peratom()
     memory->destroy(nlink_atom);
     memory->create(ediss_atom, nmax, "pair:ediss_atom");
     memory->create(nlink_atom, nmax, "pair:nlink_atom");
+    if (sigma_atom) {
+      memory->destroy(sigma_atom);
+      memory->create(sigma_atom, nmax, 9, "pair:sigma_atom");
+    }
   }
+  if (stress_flag && !sigma_atom) memory->create(sigma_atom, nmax, 9, "pair:sigma_atom");
 }
 
 /* ---------------------------------------------------------------------- */
@@ -134,6 +145,13 @@ void PairDM2::compute(int eflag, int vflag)
   const int newton_pair = force->newton_pair;
   const int nclear = newton_pair ? nall : nlocal;
   for (int i = 0; i < nclear; i++) ediss_atom[i] = nlink_atom[i] = 0.0;
+
+  // Eq. (1) on the steps a per-atom virial is tallied (a dump or compute asked)
+  const int dostress = stress_flag && vflag_atom;
+  const int dim3 = domain->dimension == 3;
+  if (dostress)
+    for (int i = 0; i < nclear; i++)
+      for (int k = 0; k < 9; ++k) sigma_atom[i][k] = 0.0;
 
   // in setup (start of a run, positions unchanged) the stored history is
   // used as it is, with no increment
@@ -236,10 +254,16 @@ void PairDM2::compute(int eflag, int vflag)
       if (evflag)
         ev_tally_xyz(i, j, nlocal, newton_pair, out.epot, 0.0, out.f[0], out.f[1], out.f[2],
                      -s.del[0], -s.del[1], -s.del[2]);
+      if (dostress) tally_stress(i, j, nlocal, newton_pair, dim3, s.del, out.f);
     }
   }
 
-  if (newton_pair) comm->reverse_comm(this);
+  if (newton_pair) {
+    reverse_stress = dostress;
+    comm->reverse_comm(this);
+    reverse_stress = 0;
+  }
+  if (dostress) stress_step = update->ntimestep;
   if (linkinit) {
     linkinit_pending = 0;
     linkinit_done = 1;
@@ -671,6 +695,8 @@ int PairDM2::pack_reverse_comm(int n, int first, double *buf)
   for (int i = first; i < last; i++) {
     buf[m++] = ediss_atom[i];
     buf[m++] = nlink_atom[i];
+    if (reverse_stress)
+      for (int k = 0; k < 9; ++k) buf[m++] = sigma_atom[i][k];
   }
   return m;
 }
@@ -682,6 +708,37 @@ void PairDM2::unpack_reverse_comm(int n, int *list, double *buf)
     const int j = list[i];
     ediss_atom[j] += buf[m++];
     nlink_atom[j] += buf[m++];
+    if (reverse_stress)
+      for (int k = 0; k < 9; ++k) sigma_atom[j][k] += buf[m++];
+  }
+}
+
+/* ----------------------------------------------------------------------
+   Eq. (1): A sigma_ab = sum over neighbours k on the +a side of f_b^k - (M/2) a_b
+   With a = (sum over all neighbours of f^k) / M (Eq. 2) this is
+   sigma_ab = (1/2A) sum_k sign(x_k - x_i)_a f_b^k, and a pair adds the same
+   term to both of its elements. A neighbour within 1e-6 r of the section
+   plane counts half on each side (sign 0), so that lattice round-off does not
+   decide on which side a neighbour lies. A = d x 1 (2D), pi d^2 / 4 (3D).
+------------------------------------------------------------------------- */
+
+void PairDM2::tally_stress(int i, int j, int nlocal, int newton_pair, int dim3,
+                           const double *del, const double *fij)
+{
+  const double r = sqrt(del[0] * del[0] + del[1] * del[1] + del[2] * del[2]);
+  const double tol = 1.0e-6 * r;
+  double sgn[3];
+  for (int a = 0; a < 3; ++a) sgn[a] = del[a] > tol ? 1.0 : (del[a] < -tol ? -1.0 : 0.0);
+  const double *radius = atom->radius;
+  for (int e = 0; e < 2; ++e) {
+    const int k = e ? j : i;
+    if (e && !(newton_pair || j < nlocal)) break;
+    const double d = 2.0 * radius[k];
+    const double area = dim3 ? MY_PI4 * d * d : d;
+    const double w = 0.5 / area;
+    for (int a = 0; a < 3; ++a)
+      if (sgn[a] != 0.0)
+        for (int b = 0; b < 3; ++b) sigma_atom[k][3 * a + b] += w * sgn[a] * fij[b];
   }
 }
 
@@ -691,6 +748,7 @@ double PairDM2::memory_usage()
 {
   double bytes = Pair::memory_usage();
   bytes += 2.0 * nmax * sizeof(double);
+  if (sigma_atom) bytes += 9.0 * nmax * sizeof(double);
   bytes += (double) coeff_table.size() * sizeof(Coeffs);
   bytes += (double) event_list.capacity() * sizeof(BreakEvent);
   return bytes;

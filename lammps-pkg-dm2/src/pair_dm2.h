@@ -44,6 +44,12 @@ class PairDM2 : public Pair {
   // per-atom results of the last force computation (owned atoms)
   double *ediss_atom;    // energy dissipated in the step, half of each pair's
   double *nlink_atom;    // number of links of the element
+  // per-element stress of Eq. (1), tallied on steps with a per-atom virial request
+  // while a compute dm2/stress/atom exists: sigma_atom[i][3a+b], a = section normal,
+  // b = force component; stress_step = the step it was tallied on (-1: never)
+  double **sigma_atom;
+  bigint stress_step;
+  void request_stress(int flag) { stress_flag = flag; }
 
   // broken-bond events recorded since the last call of take_events()
   struct BreakEvent {
@@ -61,6 +67,7 @@ class PairDM2 : public Pair {
     return coeff_table[index(itype, jtype, gb)];
   }
   double dissipated_total() const { return ediss_cum; }
+  class FixNeighHistory *history_fix() const { return fix_history; }
 
  protected:
   double cut_global;
@@ -81,11 +88,14 @@ class PairDM2 : public Pair {
   double ediss_cum;               // cumulative dissipated energy of this rank's pairs
   double nbreak_cum, nlink_cum;   // cumulative broken bonds and new links
   int record_events_flag;
+  int stress_flag;
+  int reverse_stress;    // 1 while a reverse communication carries the stress
   std::vector<BreakEvent> event_list;
 
   void allocate();
   void grow_peratom();
   void check_timestep();
+  void tally_stress(int, int, int, int, int, const double *, const double *);
 };
 
 }    // namespace LAMMPS_NS

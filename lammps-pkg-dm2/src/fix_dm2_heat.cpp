@@ -1,0 +1,252 @@
+/* ----------------------------------------------------------------------
+   DM2 package for LAMMPS: fix dm2/heat
+
+   T_i += (de_i + dQ_i) / (cv M_i) each step, with
+   de_i  the energy the pairs of pair dm2 dissipated into element i in the
+         step (half of each pair's, Eq. 12), and
+   dQ_i  = sum over linked or contacting neighbours j of
+           lambda (T_j - T_i) / r_ij * A * dt (Eq. 13), A = d x 1 (2D),
+           pi d^2 / 4 (3D), d the mean diameter of the two elements.
+   The temperature is LAMMPS' per-atom temperature (fix property/atom
+   temperature), communicated to ghost elements before every force
+   computation so that the pair style's tension yield and the conduction
+   see current values.
+------------------------------------------------------------------------- */
+
+#include "fix_dm2_heat.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "fix_neigh_history.h"
+#include "force.h"
+#include "math_const.h"
+#include "memory.h"
+#include "neigh_list.h"
+#include "pair_dm2.h"
+#include "update.h"
+
+#include <cmath>
+#include <cstring>
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+using MathConst::MY_PI4;
+
+/* ---------------------------------------------------------------------- */
+
+FixDM2Heat::FixDM2Heat(LAMMPS *lmp, int narg, char **arg) :
+    Fix(lmp, narg, arg), nmax(0), heat(nullptr), pair(nullptr)
+{
+  if (narg < 5) utils::missing_cmd_args(FLERR, "fix dm2/heat", error);
+  cv = utils::numeric(FLERR, arg[3], false, lmp);
+  lambda = utils::numeric(FLERR, arg[4], false, lmp);
+  if (cv <= 0.0) error->all(FLERR, "Fix dm2/heat cv must be > 0, got {}", arg[3]);
+  if (lambda < 0.0) error->all(FLERR, "Fix dm2/heat lambda must be >= 0, got {}", arg[4]);
+
+  tref = 300.0;
+  conduction = 1;
+  int iarg = 5;
+  while (iarg < narg) {
+    if (strcmp(arg[iarg], "tref") == 0) {
+      if (iarg + 2 > narg) utils::missing_cmd_args(FLERR, "fix dm2/heat tref", error);
+      tref = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (tref < 0.0) error->all(FLERR, "Fix dm2/heat tref must be >= 0, got {}", arg[iarg + 1]);
+      iarg += 2;
+    } else if (strcmp(arg[iarg], "conduction") == 0) {
+      if (iarg + 2 > narg) utils::missing_cmd_args(FLERR, "fix dm2/heat conduction", error);
+      conduction = utils::logical(FLERR, arg[iarg + 1], false, lmp);
+      iarg += 2;
+    } else {
+      error->all(FLERR, "Unknown fix dm2/heat keyword {}: allowed are tref and conduction",
+                 arg[iarg]);
+    }
+  }
+
+  scalar_flag = 1;
+  extscalar = 1;
+  global_freq = 1;
+  comm_forward = 1;
+  comm_reverse = 1;
+}
+
+FixDM2Heat::~FixDM2Heat()
+{
+  memory->destroy(heat);
+}
+
+int FixDM2Heat::setmask()
+{
+  return PRE_FORCE | POST_FORCE;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixDM2Heat::init()
+{
+  if (!atom->temperature_flag)
+    error->all(FLERR, "Fix dm2/heat needs a per-atom temperature: use "
+                      "fix property/atom temperature ghost yes (and set its initial value)");
+  if (!atom->rmass_flag || !atom->radius_flag)
+    error->all(FLERR, "Fix dm2/heat requires atom attributes rmass and radius (atom_style sphere)");
+  pair = dynamic_cast<PairDM2 *>(force->pair_match("dm2", 1, 0));
+  if (!pair) error->all(FLERR, "Fix dm2/heat requires pair style dm2");
+
+  // explicit conduction is stable while dt z g / (cv M) < 1 (Gershgorin bound
+  // of the discrete Laplacian, forward Euler), g = lambda A / r at r = rmin
+  if (conduction && lambda > 0.0) {
+    double mloc = 1.0e300, dloc = 0.0;
+    for (int i = 0; i < atom->nlocal; i++)
+      if (atom->mask[i] & groupbit) {
+        mloc = MIN(mloc, atom->rmass[i]);
+        dloc = MAX(dloc, 2.0 * atom->radius[i]);
+      }
+    double mmin, dmax;
+    MPI_Allreduce(&mloc, &mmin, 1, MPI_DOUBLE, MPI_MIN, world);
+    MPI_Allreduce(&dloc, &dmax, 1, MPI_DOUBLE, MPI_MAX, world);
+    double rmin = 1.0e300;
+    for (int i = 1; i <= atom->ntypes; i++)
+      for (int j = i; j <= atom->ntypes; j++)
+        if (force->pair->setflag[i][j])
+          for (int gb = 0; gb < 2; gb++) rmin = MIN(rmin, pair->coeffs(i, j, gb).rmin);
+    if (dmax > 0.0 && mmin < 1.0e300 && rmin < 1.0e300) {
+      const int dim3 = domain->dimension == 3;
+      const double z = dim3 ? 12.0 : 6.0;
+      const double area = dim3 ? MY_PI4 * dmax * dmax : dmax;
+      const double gmax = lambda * area / rmin;
+      const double dtmax = cv * mmin / (z * gmax);
+      if (comm->me == 0)
+        utils::logmesg(lmp, "Fix dm2/heat: conduction stable for dt < {:.4g} (dt = {:.4g})\n",
+                       dtmax, update->dt);
+      if (update->dt >= dtmax)
+        error->all(FLERR,
+                   "Fix dm2/heat: explicit conduction is unstable at time step {:.4g}: it must "
+                   "be below cv M / (z lambda A / rmin) = {:.4g}; reduce the time step or lambda",
+                   update->dt, dtmax);
+    }
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixDM2Heat::setup_pre_force(int vflag)
+{
+  pre_force(vflag);
+}
+
+// the dissipation tallied by the force computation of the setup is heat of
+// the first half kick; conduction starts with the first step
+void FixDM2Heat::setup(int)
+{
+  update_temperature(0);
+}
+
+void FixDM2Heat::pre_force(int)
+{
+  comm->forward_comm(this);
+}
+
+void FixDM2Heat::post_force(int)
+{
+  update_temperature(conduction);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixDM2Heat::update_temperature(int conduct)
+{
+  double *temperature = atom->temperature;
+  double *rmass = atom->rmass;
+  double *radius = atom->radius;
+  double **x = atom->x;
+  int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  const int newton_pair = force->newton_pair;
+
+  if (atom->nmax > nmax) {
+    memory->destroy(heat);
+    nmax = atom->nmax;
+    memory->create(heat, nmax, "dm2/heat:heat");
+  }
+  const int nclear = newton_pair ? nlocal + atom->nghost : nlocal;
+  for (int i = 0; i < nclear; i++) heat[i] = 0.0;
+
+  if (conduct && lambda > 0.0) {
+    const int dim3 = domain->dimension == 3;
+    const double dt = update->dt;
+    NeighList *list = pair->list;
+    int **firsttouch = pair->history_fix()->firstflag;
+    for (int ii = 0; ii < list->inum; ii++) {
+      const int i = list->ilist[ii];
+      if (!(mask[i] & groupbit)) continue;
+      const int *jlist = list->firstneigh[i];
+      const int *touch = firsttouch[i];
+      for (int jj = 0; jj < list->numneigh[i]; jj++) {
+        if (!touch[jj]) continue;    // neither linked nor in contact
+        const int j = jlist[jj] & NEIGHMASK;
+        if (!(mask[j] & groupbit)) continue;
+        const double dx = x[j][0] - x[i][0], dy = x[j][1] - x[i][1], dz = x[j][2] - x[i][2];
+        const double r = sqrt(dx * dx + dy * dy + dz * dz);
+        const double d = radius[i] + radius[j];
+        const double area = dim3 ? MY_PI4 * d * d : d;
+        const double dq = lambda * (temperature[j] - temperature[i]) / r * area * dt;
+        heat[i] += dq;
+        if (newton_pair || j < nlocal) heat[j] -= dq;
+      }
+    }
+    if (newton_pair) comm->reverse_comm(this);
+  }
+
+  const double *ediss = pair->ediss_atom;
+  for (int i = 0; i < nlocal; i++)
+    if (mask[i] & groupbit) temperature[i] += (ediss[i] + heat[i]) / (cv * rmass[i]);
+
+  comm->forward_comm(this);
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixDM2Heat::thermal_energy()
+{
+  double one = 0.0;
+  for (int i = 0; i < atom->nlocal; i++)
+    if (atom->mask[i] & groupbit) one += cv * atom->rmass[i] * (atom->temperature[i] - tref);
+  double all;
+  MPI_Allreduce(&one, &all, 1, MPI_DOUBLE, MPI_SUM, world);
+  return all;
+}
+
+double FixDM2Heat::compute_scalar()
+{
+  return thermal_energy();
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixDM2Heat::pack_forward_comm(int n, int *list, double *buf, int, int *)
+{
+  for (int i = 0; i < n; i++) buf[i] = atom->temperature[list[i]];
+  return n;
+}
+
+void FixDM2Heat::unpack_forward_comm(int n, int first, double *buf)
+{
+  for (int i = 0; i < n; i++) atom->temperature[first + i] = buf[i];
+}
+
+int FixDM2Heat::pack_reverse_comm(int n, int first, double *buf)
+{
+  for (int i = 0; i < n; i++) buf[i] = heat[first + i];
+  return n;
+}
+
+void FixDM2Heat::unpack_reverse_comm(int n, int *list, double *buf)
+{
+  for (int i = 0; i < n; i++) heat[list[i]] += buf[i];
+}
+
+double FixDM2Heat::memory_usage()
+{
+  return (double) nmax * sizeof(double);
+}

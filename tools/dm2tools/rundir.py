@@ -1,0 +1,560 @@
+"""Readers of one impact run directory (``out/impact_<v>/``) and the frame data the analyses use.
+
+A run directory holds (written by ``inputs/impact.in``):
+
+``run.json`` (required)
+    the run's parameters, see :class:`RunParams`.
+``dump.lammpstrj.gz`` (required by the dump analyses; ``dump.lammpstrj`` is accepted too)
+    LAMMPS custom dump, every 0.5 ns, columns
+    ``id mol type x y z vx vy vz omegaz temp sxx sxy syx syy press links``. SI units; 2D (z = 0).
+    Only ``id mol x y z vx vy vz`` are required: the stress, ``temp``, ``omegaz`` and ``links``
+    columns are read when present and the analyses that need them say so when they are not.
+``fs_grains.txt`` (optional)
+    LAMMPS ``fix ave/chunk`` (or ``ave/time`` vector) output: the mean y-velocity of each
+    free-surface grain over time, see :func:`read_fs_grains`.
+``breaks.dump`` (optional)
+    ``dump local`` of ``compute dm2/break/local``: ``time id1 id2 x y z gb kind``, see
+    :func:`read_breaks`.
+
+The dump is read with MDAnalysis's LAMMPS dump reader. That reader stores positions as float32
+and shifts every frame's box to the origin; :class:`DM2DumpReader` is the same reader that also
+keeps each frame's lower box corner (``ts.data["origin"]``), so :class:`Frame` gives absolute
+LAMMPS coordinates in float64, comparable with ``y_wall`` and with the break positions.
+"""
+
+import gzip
+import json
+import warnings
+from dataclasses import dataclass, field, fields
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+import MDAnalysis as mda
+from MDAnalysis.coordinates.LAMMPS import DumpReader
+
+from .hugoniot import Hugoniot
+
+#: columns of the impact dumps the analyses read beyond id, x, y, z, vx, vy, vz
+EXTRA_COLUMNS = ("mol", "type", "omegaz", "temp", "sxx", "sxy", "syx", "syy", "press", "links")
+REQUIRED_COLUMNS = ("id", "mol", "x", "y", "z", "vx", "vy", "vz")
+STRESS_COLUMNS = ("sxx", "sxy", "syx", "syy", "press")
+
+DUMP_NAMES = ("dump.lammpstrj.gz", "dump.lammpstrj")
+FS_GRAINS_NAME = "fs_grains.txt"
+BREAKS_NAME = "breaks.dump"
+RUN_JSON_NAME = "run.json"
+
+
+class MissingRunFile(FileNotFoundError):
+    """A file of a run directory is missing; the message names it and what needs it."""
+
+
+# --------------------------------------------------------------------------------------------
+# run.json
+
+
+_ALIASES = {
+    "v": ("v", "velocity", "impact_velocity", "v_impact"),
+    "dt": ("dt", "timestep", "time_step"),
+    "dump_every": ("dump_every", "dump_interval", "dump_steps", "ndump", "dump_n"),
+    "width": ("width", "lx", "specimen_width"),
+    "length": ("length", "ly", "specimen_length", "height"),
+    "y_wall": ("y_wall", "ywall", "wall_y", "wall"),
+    "n_elements": ("n_elements", "elements", "natoms", "n_atoms"),
+    "n_grains": ("n_grains", "grains"),
+    "rho0": ("rho0",),
+    "c0": ("c0",),
+    "s": ("s",),
+    "eta": ("eta", "cn", "C_n"),
+    "d": ("d", "diameter", "element_diameter"),
+    "rmax": ("rmax", "r_max"),
+    "mass": ("mass", "element_mass"),
+    "t_impact": ("t_impact", "impact_time"),
+    "seed": ("seed",),
+    "grain_diameter": ("grain_diameter", "grain_d", "dgrain"),
+}
+
+
+@dataclass
+class RunParams:
+    """Parameters of one impact run, from its ``run.json``.
+
+    Keys (aliases in parentheses are accepted; nested objects are flattened one level):
+    ``v`` impact velocity, m/s (required; the specimen moves at -v, downwards, onto the wall);
+    ``dt`` time step, s (default 1e-11); ``dump_every`` dump interval in steps (default 50);
+    ``width``, ``length`` of the specimen, m; ``y_wall`` the wall position, m (specimen elements
+    start above it); ``n_elements``, ``n_grains``; copper's ``rho0``, ``c0``, ``s``; ``eta`` the
+    viscosity (= C_n, Pa s); ``d`` element diameter (default 1e-6 m); ``rmax`` the bond-break
+    distance (default 1.01 d); ``mass`` element mass (default rho0 (sqrt 3 / 2) d^2 x 1 m);
+    ``t_impact`` time of impact (default 0); ``seed``; ``grain_diameter`` (default 12e-6 m).
+    """
+
+    v: float
+    dt: float = 1e-11
+    dump_every: int = 50
+    width: float = None
+    length: float = None
+    y_wall: float = None
+    n_elements: int = None
+    n_grains: int = None
+    rho0: float = 8930.0
+    c0: float = 3940.0
+    s: float = 1.489
+    eta: float = None
+    d: float = 1e-6
+    rmax: float = None
+    mass: float = None
+    t_impact: float = 0.0
+    seed: int = None
+    grain_diameter: float = 12e-6
+    raw: dict = field(default_factory=dict, repr=False)
+
+    def __post_init__(self):
+        if self.rmax is None:
+            self.rmax = 1.01 * self.d
+        if self.mass is None:
+            self.mass = self.rho0 * np.sqrt(3.0) / 2.0 * self.d ** 2
+
+    @property
+    def hugoniot(self):
+        return Hugoniot(rho0=self.rho0, c0=self.c0, s=self.s)
+
+    @property
+    def frame_interval(self):
+        """Time between dump frames, s."""
+        return self.dt * self.dump_every
+
+    @classmethod
+    def from_dict(cls, data, source="run.json"):
+        flat = {}
+        for key, value in data.items():
+            if isinstance(value, dict):
+                flat.update(value)
+            else:
+                flat[key] = value
+        kwargs = {}
+        lowered = {k.lower(): v for k, v in flat.items()}
+        for name, aliases in _ALIASES.items():
+            for alias in aliases:
+                if alias.lower() in lowered and lowered[alias.lower()] is not None:
+                    kwargs[name] = lowered[alias.lower()]
+                    break
+        if "v" not in kwargs:
+            raise ValueError(f"{source} has no impact velocity (key 'v', m/s): keys are "
+                             f"{sorted(flat)}")
+        types = {f.name: f.type for f in fields(cls)}
+        for name, value in kwargs.items():
+            kwargs[name] = int(value) if types[name] is int else float(value)
+        kwargs["v"] = abs(kwargs["v"])
+        return cls(raw=dict(data), **kwargs)
+
+    @classmethod
+    def read(cls, path):
+        path = Path(path)
+        if not path.is_file():
+            raise MissingRunFile(f"{path} is missing: every run directory needs its run.json "
+                                 "(impact velocity v, dt, dump interval, ...)")
+        with open(path) as f:
+            try:
+                data = json.load(f)
+            except json.JSONDecodeError as err:
+                raise ValueError(f"{path} is not valid JSON: {err}") from None
+        return cls.from_dict(data, source=str(path))
+
+
+# --------------------------------------------------------------------------------------------
+# the dump
+
+
+class _BoxBoundsTap:
+    """File proxy that remembers the lower box bounds of the last ``ITEM: BOX BOUNDS`` read."""
+
+    def __init__(self, f):
+        self._f = f
+        self._pending = 0
+        self._lo = []
+        self.lo = (0.0, 0.0, 0.0)
+
+    def readline(self):
+        line = self._f.readline()
+        if self._pending:
+            self._lo.append(float(line.split()[0]))
+            self._pending -= 1
+            if not self._pending:
+                self.lo = tuple(self._lo)
+        elif line.startswith("ITEM: BOX BOUNDS"):
+            self._pending = 3
+            self._lo = []
+        return line
+
+    def __getattr__(self, name):
+        return getattr(self._f, name)
+
+
+class DM2DumpReader(DumpReader):
+    """MDAnalysis's LAMMPS dump reader that also keeps each frame's box origin.
+
+    ``ts.data["origin"]`` is (xlo, ylo, zlo) of the frame, the shift the reader subtracted from
+    the positions. Use with ``format="DM2DUMP", topology_format="LAMMPSDUMP"``.
+    """
+
+    format = "DM2DUMP"
+
+    def _reopen(self):
+        super()._reopen()
+        self._file = _BoxBoundsTap(self._file)
+
+    def _read_next_timestep(self):
+        ts = super()._read_next_timestep()
+        ts.data["origin"] = np.array(self._file.lo, dtype=np.float64)
+        return ts
+
+
+def dump_columns(path):
+    """Column names of the first frame of a LAMMPS custom dump (gzipped or not)."""
+    opener = gzip.open if str(path).endswith(".gz") else open
+    with opener(path, "rt") as f:
+        for _ in range(50):
+            line = f.readline()
+            if not line:
+                break
+            if line.startswith("ITEM: ATOMS"):
+                return line.split()[2:]
+    raise ValueError(f"{path} is not a LAMMPS custom dump (no 'ITEM: ATOMS' line)")
+
+
+def open_dump(path, dt=1e-11, columns=EXTRA_COLUMNS):
+    """An MDAnalysis Universe of a DM2 impact dump, in SI units.
+
+    ``dt`` is the MD time step in s: MDAnalysis's LAMMPS reader reports ``ts.time`` as
+    step x dt, so it is given the step in ps (``dt * 1e12``) and ``ts.time`` is in ps.
+    The analyses use ``ts.data["step"] * dt`` in seconds instead.
+    """
+    path = Path(path)
+    present = dump_columns(path)
+    missing = [c for c in REQUIRED_COLUMNS if c not in present]
+    if missing:
+        raise ValueError(f"{path} lacks the column(s) {' '.join(missing)} (has: "
+                         f"{' '.join(present)}); the analyses need {' '.join(REQUIRED_COLUMNS)}")
+    extra = [c for c in columns if c in present]
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Guessed all Masses")
+        return mda.Universe(str(path), format="DM2DUMP", topology_format="LAMMPSDUMP",
+                            additional_columns=extra, convert_units=False, dt=dt * 1e12)
+
+
+@dataclass
+class Frame:
+    """The arrays of one dump frame for the analyses, float64, absolute coordinates.
+
+    ``pos`` (N, 2) m, ``vel`` (N, 2) m/s in the lab frame; ``u`` (N, 2) the velocity relative to
+    the specimen's initial motion (vy + v), the particle velocity of the paper; ``time`` in s
+    after impact; ``data`` the extra dump columns present (``mol``, ``press``, ``links``, ...).
+    """
+
+    step: int
+    time: float
+    pos: np.ndarray
+    vel: np.ndarray
+    u: np.ndarray
+    box: tuple
+    data: dict
+
+    @classmethod
+    def from_ts(cls, ts, params, index=None):
+        sel = slice(None) if index is None else index
+        origin = ts.data.get("origin", np.zeros(3))
+        pos = ts.positions[sel, :2].astype(np.float64) + origin[:2]
+        vel = ts.velocities[sel, :2].astype(np.float64)
+        u = vel.copy()
+        u[:, 1] += params.v
+        step = int(ts.data["step"])
+        lengths = ts.dimensions[:2].astype(np.float64)
+        box = (origin[0], origin[0] + lengths[0], origin[1], origin[1] + lengths[1])
+        data = {k: np.asarray(v)[sel] for k, v in ts.data.items()
+                if isinstance(v, np.ndarray) and v.shape[:1] == (ts.n_atoms,)}
+        return cls(step, step * params.dt - params.t_impact, pos, vel, u, box, data)
+
+    def column(self, name):
+        """An extra column, or a KeyError saying that the dump does not have it."""
+        if name not in self.data:
+            raise KeyError(f"the dump has no '{name}' column")
+        return self.data[name]
+
+    def pressure(self):
+        """-(sxx + syy)/2 per element (Pa): the ``press`` column, else from sxx and syy."""
+        if "press" in self.data:
+            return self.data["press"]
+        return -0.5 * (self.column("sxx") + self.column("syy"))
+
+
+@dataclass
+class Reference:
+    """What the analyses take from the first frame (the initial state).
+
+    ``ids``, ``mol`` per element; ``pos0`` initial positions; ``specimen`` mask (elements that
+    start above the wall, i.e. not the frozen wall); ``surface`` mask (elements that start at
+    the free surface: within ``surface_depth`` of the top of their 1-element-wide column);
+    ``x0``, ``width`` the periodic extent; ``y_wall``, ``y_top`` the specimen's bottom and top.
+    """
+
+    ids: np.ndarray
+    mol: np.ndarray
+    pos0: np.ndarray
+    specimen: np.ndarray
+    surface: np.ndarray
+    x0: float
+    width: float
+    y_wall: float
+    y_top: float
+
+    @property
+    def length(self):
+        return self.y_top - self.y_wall
+
+    def wrap_x(self, x):
+        """x mapped into [0, width) relative to the box's left edge."""
+        return np.mod(x - self.x0, self.width)
+
+    def index_of(self, ids):
+        """Row indices of element ids (KeyError for unknown ones)."""
+        ids = np.asarray(ids, dtype=np.int64)
+        order = np.argsort(self.ids)
+        k = np.searchsorted(self.ids, ids, sorter=order)
+        k = np.clip(k, 0, len(self.ids) - 1)
+        idx = order[k]
+        if not np.all(self.ids[idx] == ids):
+            bad = ids[self.ids[idx] != ids][:5]
+            raise KeyError(f"element id(s) {bad.tolist()} are not in the dump")
+        return idx
+
+    @classmethod
+    def from_frame(cls, frame, params, ids, surface_depth=None, column=None):
+        pos = frame.pos
+        mol = np.asarray(frame.data.get("mol", np.ones(len(pos))), dtype=np.int64)
+        y_wall = params.y_wall
+        if y_wall is None:
+            y_wall = pos[:, 1].min() - 0.5 * params.d
+        specimen = pos[:, 1] > y_wall
+        x0, x1 = frame.box[0], frame.box[1]
+        width = params.width if params.width else x1 - x0
+        y_top = pos[specimen, 1].max() if specimen.any() else y_wall
+        column = column or params.d
+        surface_depth = params.d if surface_depth is None else surface_depth
+        surface = surface_mask(pos, specimen, x0, width, column, surface_depth)
+        return cls(np.asarray(ids), mol, pos.copy(), specimen, surface, x0, width, y_wall, y_top)
+
+
+def surface_mask(pos, specimen, x0, width, column, depth):
+    """Elements within ``depth`` of the top of their column (columns ``column`` wide)."""
+    ncol = max(1, int(round(width / column)))
+    ci = (np.floor(np.mod(pos[:, 0] - x0, width) / width * ncol).astype(np.int64)) % ncol
+    top = np.full(ncol, -np.inf)
+    np.maximum.at(top, ci[specimen], pos[specimen, 1])
+    return specimen & (pos[:, 1] >= top[ci] - depth)
+
+
+# --------------------------------------------------------------------------------------------
+# fs_grains.txt and breaks.dump
+
+
+@dataclass
+class GrainHistories:
+    """Per-grain time series from a LAMMPS chunk-average file.
+
+    ``steps`` (T,), ``grains`` (G,) grain (molecule) ids, ``values`` (T, G) the averaged
+    quantity (NaN where a grain had no element at that step), ``counts`` (T, G).
+    """
+
+    steps: np.ndarray
+    grains: np.ndarray
+    values: np.ndarray
+    counts: np.ndarray
+    column: str
+
+
+def read_fs_grains(path):
+    """Read ``fs_grains.txt``: per free-surface grain mean y-velocity vs time.
+
+    Format of ``fix ave/chunk`` (and of ``fix ave/time`` in vector mode): ``#`` comment lines,
+    the last naming the columns (e.g. ``# Chunk OrigID Ncount vy``), then one block per output
+    step: a line ``step nrows [total]`` followed by ``nrows`` rows. The grain id is the
+    ``OrigID``/``id`` column when there is one (``compress yes``), else the chunk number; the
+    value is the column whose name contains ``vy``, else the last one; rows with a zero
+    ``Ncount`` are empty chunks (NaN).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise MissingRunFile(f"{path} is missing: it holds the free-surface grain velocities "
+                             "(fix ave/chunk); without it the dump is used instead")
+    names = None
+    blocks = []
+    with open(path) as f:
+        lines = iter(f)
+        for line in lines:
+            if line.startswith("#"):
+                words = line[1:].split()
+                if words and words[0].lower() in ("chunk", "row"):
+                    names = words
+                continue
+            head = line.split()
+            if not head:
+                continue
+            step, nrows = int(float(head[0])), int(float(head[1]))
+            rows = [next(lines).split() for _ in range(nrows)]
+            blocks.append((step, np.array(rows, dtype=np.float64).reshape(nrows, -1)))
+    if not blocks:
+        raise ValueError(f"{path} has no data block")
+    ncols = blocks[0][1].shape[1]
+    names = names if names and len(names) == ncols else [f"c{i}" for i in range(ncols)]
+    lower = [n.lower() for n in names]
+    id_col = next((i for i, n in enumerate(lower) if n in ("origid", "id")), 0)
+    cnt_col = next((i for i, n in enumerate(lower) if n == "ncount"), None)
+    val_col = next((i for i, n in enumerate(lower) if "vy" in n), ncols - 1)
+    grains = np.unique(np.concatenate([b[:, id_col] for _, b in blocks])).astype(np.int64)
+    values = np.full((len(blocks), len(grains)), np.nan)
+    counts = np.zeros((len(blocks), len(grains)))
+    for t, (_, b) in enumerate(blocks):
+        k = np.searchsorted(grains, b[:, id_col].astype(np.int64))
+        c = b[:, cnt_col] if cnt_col is not None else np.ones(len(b))
+        counts[t, k] = c
+        values[t, k] = np.where(c > 0, b[:, val_col], np.nan)
+    keep = counts.max(axis=0) > 0
+    steps = np.array([s for s, _ in blocks], dtype=np.int64)
+    return GrainHistories(steps, grains[keep], values[:, keep], counts[:, keep], names[val_col])
+
+
+BREAK_COLUMNS = ("time", "id1", "id2", "x", "y", "z", "gb", "kind")
+
+
+def read_breaks(path):
+    """Read ``breaks.dump`` (``dump local`` of ``compute dm2/break/local``).
+
+    Returns a dict of 1-D arrays ``time id1 id2 x y z gb kind step`` (one entry per broken link;
+    ``gb`` 1 = grain-boundary link, ``kind`` 1 = tension, 2 = shear). The columns are taken by
+    name when the ``ITEM: ENTRIES`` line uses these names, else by position in this order.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise MissingRunFile(f"{path} is missing: it holds the broken links (dump local of "
+                             "compute dm2/break/local), needed for R11-R12")
+    opener = gzip.open if path.suffix == ".gz" else open
+    rows, steps = [], []
+    header = None
+    with opener(path, "rt") as f:
+        lines = iter(f)
+        step = 0
+        for line in lines:
+            if line.startswith("ITEM: TIMESTEP"):
+                step = int(next(lines))
+            elif line.startswith("ITEM: NUMBER OF ENTRIES"):
+                n = int(next(lines))
+            elif line.startswith("ITEM: ENTRIES"):
+                header = line.split()[2:]
+                block = [next(lines).split() for _ in range(n)]
+                rows.extend(block)
+                steps.extend([step] * n)
+    if header is None:
+        raise ValueError(f"{path} is not a LAMMPS dump local file (no 'ITEM: ENTRIES' line)")
+    arr = np.array(rows, dtype=np.float64).reshape(len(rows), len(header))
+    if all(c in header for c in BREAK_COLUMNS):
+        cols = [header.index(c) for c in BREAK_COLUMNS]
+    elif len(header) >= len(BREAK_COLUMNS):
+        cols = list(range(len(BREAK_COLUMNS)))
+    else:
+        raise ValueError(f"{path}: expected the columns {' '.join(BREAK_COLUMNS)}, "
+                         f"found {' '.join(header)}")
+    out = {name: arr[:, c] for name, c in zip(BREAK_COLUMNS, cols)}
+    for name in ("id1", "id2", "gb", "kind"):
+        out[name] = out[name].astype(np.int64)
+    out["step"] = np.array(steps, dtype=np.int64)
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# a run directory
+
+
+class RunDir:
+    """One impact run directory: parameters, dump Universe, reference state, optional files."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+        if not self.path.is_dir():
+            raise MissingRunFile(f"{self.path} is not a directory (expected a run directory "
+                                 "such as out/impact_89 with run.json and dump.lammpstrj.gz)")
+        self.params = RunParams.read(self.path / RUN_JSON_NAME)
+
+    @property
+    def name(self):
+        return self.path.name
+
+    @property
+    def dump_path(self):
+        for name in DUMP_NAMES:
+            if (self.path / name).is_file():
+                return self.path / name
+        raise MissingRunFile(f"{self.path / DUMP_NAMES[0]} is missing: the per-element dump "
+                             "(every 0.5 ns) that the front, stress, vortex, distribution and "
+                             "ejecta analyses read")
+
+    @cached_property
+    def universe(self):
+        return open_dump(self.dump_path, dt=self.params.dt)
+
+    @cached_property
+    def reference(self):
+        return reference_state(self.universe, self.params)
+
+    @property
+    def has_fs_grains(self):
+        return (self.path / FS_GRAINS_NAME).is_file()
+
+    @property
+    def has_breaks(self):
+        return (self.path / BREAKS_NAME).is_file()
+
+    def fs_grains(self):
+        return read_fs_grains(self.path / FS_GRAINS_NAME)
+
+    def breaks(self):
+        return read_breaks(self.path / BREAKS_NAME)
+
+    def frame(self, index):
+        """The :class:`Frame` of dump frame ``index``."""
+        ts = self.universe.trajectory[index]
+        return Frame.from_ts(ts, self.params)
+
+    def frame_at(self, time):
+        """Index of the dump frame nearest to ``time`` (s after impact)."""
+        steps = frame_steps(self.universe)
+        times = steps * self.params.dt - self.params.t_impact
+        return int(np.argmin(np.abs(times - time)))
+
+
+def frame_steps(universe):
+    """Time steps of all frames of a dump Universe, from the frame headers (cached)."""
+    traj = universe.trajectory
+    cache = getattr(traj, "_dm2_steps", None)
+    if cache is None:
+        opener = gzip.open if str(traj.filename).endswith(".gz") else open
+        steps = []
+        with opener(traj.filename, "rt") as f:
+            lines = iter(f)
+            for line in lines:
+                if line.startswith("ITEM: TIMESTEP"):
+                    steps.append(int(next(lines)))
+        cache = np.array(steps[: traj.n_frames], dtype=np.int64)
+        traj._dm2_steps = cache
+    return cache
+
+
+def reference_state(universe, params, **kwargs):
+    """The :class:`Reference` of a dump Universe (its first frame), restoring the current one."""
+    traj = universe.trajectory
+    current = traj.ts.frame
+    frame = Frame.from_ts(traj[0], params)
+    ref = Reference.from_frame(frame, params, universe.atoms.ids, **kwargs)
+    traj[current]
+    return ref
