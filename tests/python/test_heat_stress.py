@@ -193,6 +193,22 @@ def test_heat_fix_needs_temperature(make_lammps):
         lmp.command("run 0")
 
 
+@pytest.mark.parametrize("style", ["dm2/heat 385 401", "dm2/stress/atom", "dm2/strain/atom",
+                                   "dm2/energy", "dm2/atom", "dm2/break/local"])
+def test_dm2_styles_refuse_another_pair_style(make_lammps, style):
+    """Every DM2 fix and compute names pair dm2 as what it needs when the pair style is another."""
+    lmp = make_lammps()
+    deck = with_temperature(hex_lattice(4, 2))
+    deck = deck.replace(deck[deck.index("pair_style dm2"):deck.index("neighbor")],
+                        "pair_style lj/cut 1.1e-6\npair_coeff 1 1 1e-20 0.9e-6\n")
+    deck = deck.replace("compute dm2 all pair dm2\n", "")
+    lmp.commands_string(deck)
+    kind = "fix" if style.startswith("dm2/heat") else "compute"
+    lmp.command(f"{kind} x all {style}")
+    with pytest.raises(Exception, match="requires pair style dm2"):
+        lmp.command("run 0")
+
+
 @pytest.mark.parametrize("args,message", [
     ("0 401", "cv must be > 0"), ("385 -1", "lambda must be >= 0"),
     ("385 401 foo 1", "Unknown fix dm2/heat keyword foo"),
