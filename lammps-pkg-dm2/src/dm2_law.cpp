@@ -46,6 +46,7 @@ const char *Coeffs::setup()
   epre = alpha / (n - m);
   kn = alpha * m * n / (r0 * r0);
   m1n2 = (m == 1.0 && n == 2.0);
+  central_only = (kt == 0.0 && ct == 0.0 && mu == 0.0);
   xpeak = std::pow((n + 1.0) / (m + 1.0), 1.0 / (n - m));
   if (rs < 0.0) rs = rmax;
   if (!(rs > r0)) return "rs must be > r0";
@@ -53,27 +54,6 @@ const char *Coeffs::setup()
     return "rs must not lie beyond the largest tensile force, r0 ((n+1)/(m+1))^(1/(n-m))";
   fys = -central_force(*this, rs);
   return nullptr;
-}
-
-double central_force(const Coeffs &c, double r)
-{
-  const double inv = c.r0 / r;
-  if (c.m1n2) return c.fpre * inv * inv * (inv - 1.0);
-  return c.fpre * (std::pow(inv, c.n + 1.0) - std::pow(inv, c.m + 1.0));
-}
-
-double central_energy(const Coeffs &c, double r)
-{
-  const double inv = c.r0 / r;
-  if (c.m1n2) return c.alpha * (1.0 - inv) * (1.0 - inv);
-  return c.epre * (c.m * std::pow(inv, c.n) - c.n * std::pow(inv, c.m)) + c.alpha;
-}
-
-double yield_force(const Coeffs &c, double temp)
-{
-  if (c.tmelt <= 0.0) return c.fys;
-  const double frac = 1.0 - temp / c.tmelt;
-  return frac > 0.0 ? c.fys * frac : 0.0;
 }
 
 double tensile_root(const Coeffs &c, double f)
@@ -102,11 +82,73 @@ double tensile_root(const Coeffs &c, double f)
   return r;
 }
 
+/* ----------------------------------------------------------------------
+   The common case, kept apart for speed: a pair of a coefficient set with no
+   tangential force (the paper's runs), away from every transition of its
+   state (linked with rmin < r <= rmax, no plastic stretch, not yielding; or
+   unlinked in contact with rmin < r <= r0), outside the setup of a run. It
+   gives the results of the general law below to round-off (a test compares
+   them); false sends the pair to the general law.
+------------------------------------------------------------------------- */
+
+static inline bool central_pair(const Coeffs &c, const PairState &s, double *hist,
+                                PairResult &out)
+{
+  const double r = s.r;
+  const bool linked = hist[H_LINK] > 0.5;
+  if (!(r > c.rmin)) return false;
+  if (linked) {
+    if (r > c.rmax || hist[H_DPL] != 0.0) return false;
+  } else if (r > c.r0) {
+    return false;
+  }
+  const double fc = central_force(c, r);
+  if (linked && fc < 0.0 && -fc > yield_force(c, s.temp)) return false;
+
+  const double rinv = 1.0 / r;
+  const double nv[3] = {s.del[0] * rinv, s.del[1] * rinv, s.del[2] * rinv};
+  const double rsum = s.radi + s.radj;
+  const double qi = rsum > 0.0 ? r * s.radi / rsum : 0.5 * r;
+  const double qj = r - qi;
+  double w[3], wxn[3], vs[3];
+  for (int k = 0; k < 3; ++k) w[k] = qj * s.wj[k] + qi * s.wi[k];
+  cross3(w, nv, wxn);
+  for (int k = 0; k < 3; ++k) vs[k] = s.vj[k] - s.vi[k] - wxn[k];
+  const double vnn = dot3(vs, nv);
+  const double fdprev[3] = {hist[H_FDX], hist[H_FDY], hist[H_FDZ]};
+  const double fdn = c.cn * vnn;
+  const double fdamp[3] = {fdn * nv[0], fdn * nv[1], fdn * nv[2]};
+  out.ediss = 0.5 * s.dt * dot3(fdprev, vs) + 0.5 * s.dt * dot3(fdamp, vs);
+  const double fnorm = fdn - fc;
+  for (int k = 0; k < 3; ++k) {
+    out.f[k] = fnorm * nv[k];
+    out.ti[k] = out.tj[k] = 0.0;
+  }
+  out.fcentral = fc;
+  out.epot = s.need_energy ? central_energy(c, r) : 0.0;
+  out.event = EV_NONE;
+  out.linked = linked ? 1 : 0;
+  out.active = 1;
+  out.has_torque = 0;
+  hist[H_DTX] = hist[H_DTY] = hist[H_DTZ] = 0.0;
+  hist[H_FDX] = fdamp[0];
+  hist[H_FDY] = fdamp[1];
+  hist[H_FDZ] = fdamp[2];
+  return true;
+}
+
 void compute_pair(const Coeffs &c, const PairState &s, double *hist, PairResult &out)
+{
+  if (c.central_only && !s.setup && central_pair(c, s, hist, out)) return;
+  compute_pair_general(c, s, hist, out);
+}
+
+void compute_pair_general(const Coeffs &c, const PairState &s, double *hist, PairResult &out)
 {
   for (int k = 0; k < 3; ++k) out.f[k] = out.ti[k] = out.tj[k] = 0.0;
   out.fcentral = out.epot = out.ediss = 0.0;
   out.event = EV_NONE;
+  out.has_torque = 1;
 
   const double r = s.r;
   bool linked = hist[H_LINK] > 0.5;

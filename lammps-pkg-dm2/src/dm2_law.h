@@ -13,6 +13,8 @@
 #ifndef DM2_LAW_H
 #define DM2_LAW_H
 
+#include <cmath>
+
 namespace DM2 {
 
 // per-pair history slots (kept by LAMMPS' fix NEIGH_HISTORY)
@@ -58,6 +60,7 @@ struct Coeffs {
   double xpeak = 0.0;    // r/r0 of the largest tensile force
   double kn = 0.0;       // U''(r0) = alpha m n / r0^2
   bool m1n2 = false;     // integer-power fast path m = 1, n = 2
+  bool central_only = false;    // no tangential force (kt = ct = mu = 0): the paper's runs
 
   // compute the derived values; returns nullptr or a message naming the
   // first inconsistent coefficient
@@ -66,10 +69,27 @@ struct Coeffs {
 
 // central potential force (positive = repulsive) and energy U(r) + alpha,
 // i.e. measured from the bonded equilibrium U(r0) = -alpha
-double central_force(const Coeffs &c, double r);
-double central_energy(const Coeffs &c, double r);
+inline double central_force(const Coeffs &c, double r)
+{
+  const double inv = c.r0 / r;
+  if (c.m1n2) return c.fpre * inv * inv * (inv - 1.0);
+  return c.fpre * (std::pow(inv, c.n + 1.0) - std::pow(inv, c.m + 1.0));
+}
+
+inline double central_energy(const Coeffs &c, double r)
+{
+  const double inv = c.r0 / r;
+  if (c.m1n2) return c.alpha * (1.0 - inv) * (1.0 - inv);
+  return c.epre * (c.m * std::pow(inv, c.n) - c.n * std::pow(inv, c.m)) + c.alpha;
+}
+
 // tension yield force at pair temperature temp (0 K value when tmelt = 0)
-double yield_force(const Coeffs &c, double temp);
+inline double yield_force(const Coeffs &c, double temp)
+{
+  if (c.tmelt <= 0.0) return c.fys;
+  const double frac = 1.0 - temp / c.tmelt;
+  return frac > 0.0 ? c.fys * frac : 0.0;
+}
 // r at which the tensile force of the bond equals f (r0 <= r <= xpeak r0)
 double tensile_root(const Coeffs &c, double f);
 
@@ -85,6 +105,7 @@ struct PairState {
   double dt = 0.0;       // time step (for history increments and dissipation)
   int setup = 0;         // 1 at the start of a run: forces from the stored state,
                          //   no increment of the tangential displacement
+  int need_energy = 1;   // 0: epot may be left out (no energy tally this step)
 };
 
 struct PairResult {
@@ -96,12 +117,15 @@ struct PairResult {
   int linked;            // link state after the step
   int event;             // Event
   int active;            // 1 if the pair keeps history (linked or in contact)
+  int has_torque;        // 0 if the torques are zero (no tangential force)
 };
 
 // Advance the pair by one step: update its history hist[NHIST] and return
 // forces, torques, energies. hist of a pair never seen before is all zero.
 // Returns after zeroing everything for pairs that do not interact.
 void compute_pair(const Coeffs &c, const PairState &s, double *hist, PairResult &out);
+// the same law without the fast path of the common case (for tests and benchmarks)
+void compute_pair_general(const Coeffs &c, const PairState &s, double *hist, PairResult &out);
 
 }    // namespace DM2
 

@@ -61,6 +61,7 @@ PairDM2::PairDM2(LAMMPS *lmp) : Pair(lmp)
   sigma_atom = nullptr;
   stress_step = -1;
   stress_flag = reverse_stress = 0;
+  peratom_flag = reverse_peratom = 0;
   ediss_cum = nbreak_cum = nlink_cum = 0.0;
   record_events_flag = 0;
 
@@ -144,7 +145,9 @@ void PairDM2::compute(int eflag, int vflag)
   const int nall = nlocal + atom->nghost;
   const int newton_pair = force->newton_pair;
   const int nclear = newton_pair ? nall : nlocal;
-  for (int i = 0; i < nclear; i++) ediss_atom[i] = nlink_atom[i] = 0.0;
+  const int doatom = peratom_flag;
+  if (doatom)
+    for (int i = 0; i < nclear; i++) ediss_atom[i] = nlink_atom[i] = 0.0;
 
   // Eq. (1) on the steps a per-atom virial is tallied (a dump or compute asked)
   const int dostress = stress_flag && vflag_atom;
@@ -158,6 +161,7 @@ void PairDM2::compute(int eflag, int vflag)
   PairState s;
   s.dt = update->dt;
   s.setup = update->setupflag;
+  s.need_energy = eflag_either;
 
   const int inum = list->inum;
   const int *ilist = list->ilist;
@@ -226,30 +230,34 @@ void PairDM2::compute(int eflag, int vflag)
         }
       }
       ediss_cum += factor * out.ediss;
-      ediss_atom[i] += 0.5 * out.ediss;
-      if (out.linked) {
-        nlink_atom[i] += 1.0;
-        nlinks_now += factor;
-      }
-      if (newton_pair || j < nlocal) {
-        ediss_atom[j] += 0.5 * out.ediss;
-        if (out.linked) nlink_atom[j] += 1.0;
+      if (out.linked) nlinks_now += factor;
+      if (doatom) {
+        ediss_atom[i] += 0.5 * out.ediss;
+        if (out.linked) nlink_atom[i] += 1.0;
+        if (newton_pair || j < nlocal) {
+          ediss_atom[j] += 0.5 * out.ediss;
+          if (out.linked) nlink_atom[j] += 1.0;
+        }
       }
       if (!out.active) continue;
 
       f[i][0] += out.f[0];
       f[i][1] += out.f[1];
       f[i][2] += out.f[2];
-      torque[i][0] += out.ti[0];
-      torque[i][1] += out.ti[1];
-      torque[i][2] += out.ti[2];
       if (newton_pair || j < nlocal) {
         f[j][0] -= out.f[0];
         f[j][1] -= out.f[1];
         f[j][2] -= out.f[2];
-        torque[j][0] += out.tj[0];
-        torque[j][1] += out.tj[1];
-        torque[j][2] += out.tj[2];
+      }
+      if (out.has_torque) {
+        torque[i][0] += out.ti[0];
+        torque[i][1] += out.ti[1];
+        torque[i][2] += out.ti[2];
+        if (newton_pair || j < nlocal) {
+          torque[j][0] += out.tj[0];
+          torque[j][1] += out.tj[1];
+          torque[j][2] += out.tj[2];
+        }
       }
       if (evflag)
         ev_tally_xyz(i, j, nlocal, newton_pair, out.epot, 0.0, out.f[0], out.f[1], out.f[2],
@@ -258,10 +266,11 @@ void PairDM2::compute(int eflag, int vflag)
     }
   }
 
-  if (newton_pair) {
+  if (newton_pair && (doatom || dostress)) {
+    reverse_peratom = doatom;
     reverse_stress = dostress;
     comm->reverse_comm(this);
-    reverse_stress = 0;
+    reverse_peratom = reverse_stress = 0;
   }
   if (dostress) stress_step = update->ntimestep;
   if (linkinit) {
@@ -693,8 +702,10 @@ int PairDM2::pack_reverse_comm(int n, int first, double *buf)
   int m = 0;
   const int last = first + n;
   for (int i = first; i < last; i++) {
-    buf[m++] = ediss_atom[i];
-    buf[m++] = nlink_atom[i];
+    if (reverse_peratom) {
+      buf[m++] = ediss_atom[i];
+      buf[m++] = nlink_atom[i];
+    }
     if (reverse_stress)
       for (int k = 0; k < 9; ++k) buf[m++] = sigma_atom[i][k];
   }
@@ -706,8 +717,10 @@ void PairDM2::unpack_reverse_comm(int n, int *list, double *buf)
   int m = 0;
   for (int i = 0; i < n; i++) {
     const int j = list[i];
-    ediss_atom[j] += buf[m++];
-    nlink_atom[j] += buf[m++];
+    if (reverse_peratom) {
+      ediss_atom[j] += buf[m++];
+      nlink_atom[j] += buf[m++];
+    }
     if (reverse_stress)
       for (int k = 0; k < 9; ++k) sigma_atom[j][k] += buf[m++];
   }

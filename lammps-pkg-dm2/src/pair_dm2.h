@@ -50,6 +50,9 @@ class PairDM2 : public Pair {
   double **sigma_atom;
   bigint stress_step;
   void request_stress(int flag) { stress_flag = flag; }
+  // the per-element dissipation and link count are tallied only while a consumer
+  // (fix dm2/heat, compute dm2/atom) asked for them
+  void request_peratom(int flag) { peratom_flag = flag; }
 
   // broken-bond events recorded since the last call of take_events()
   struct BreakEvent {
@@ -89,6 +92,8 @@ class PairDM2 : public Pair {
   double nbreak_cum, nlink_cum;   // cumulative broken bonds and new links
   int record_events_flag;
   int stress_flag;
+  int peratom_flag;
+  int reverse_peratom;    // 1 while a reverse communication carries dissipation and links
   int reverse_stress;    // 1 while a reverse communication carries the stress
   std::vector<BreakEvent> event_list;
 
