@@ -29,6 +29,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <vector>
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
@@ -95,7 +96,7 @@ void FixDM2Heat::init()
   pair->request_peratom(1);
 
   // explicit conduction is stable while dt z g / (cv M) < 1 (Gershgorin bound
-  // of the discrete Laplacian, forward Euler), g = lambda A / r at r = rmin
+  // of the discrete Laplacian, forward Euler), g = lambda A / r at r = max(rmin, r0/2)
   if (conduction && lambda > 0.0) {
     double mloc = 1.0e300, dloc = 0.0;
     for (int i = 0; i < atom->nlocal; i++)
@@ -106,11 +107,22 @@ void FixDM2Heat::init()
     double mmin, dmax;
     MPI_Allreduce(&mloc, &mmin, 1, MPI_DOUBLE, MPI_MIN, world);
     MPI_Allreduce(&dloc, &dmax, 1, MPI_DOUBLE, MPI_MAX, world);
+    // only pairs of types present in the group conduct
+    const int nt = atom->ntypes;
+    std::vector<int> here(nt + 1, 0), all(nt + 1, 0);
+    for (int i = 0; i < atom->nlocal; i++)
+      if (atom->mask[i] & groupbit) here[atom->type[i]] = 1;
+    MPI_Allreduce(here.data(), all.data(), nt + 1, MPI_INT, MPI_MAX, world);
     double rmin = 1.0e300;
-    for (int i = 1; i <= atom->ntypes; i++)
-      for (int j = i; j <= atom->ntypes; j++)
-        if (force->pair->setflag[i][j])
-          for (int gb = 0; gb < 2; gb++) rmin = MIN(rmin, pair->coeffs(i, j, gb).rmin);
+    for (int i = 1; i <= nt; i++)
+      for (int j = i; j <= nt; j++)
+        if (force->pair->setflag[i][j] && all[i] && all[j])
+          for (int gb = 0; gb < 2; gb++) {
+            // an unlinked contact cannot come much closer than r0 / 2 (its repulsion is
+            // then 12 times its cohesion): a pair that never links (tiny rmin) counts there
+            const auto &c = pair->coeffs(i, j, gb);
+            rmin = MIN(rmin, MAX(c.rmin, 0.5 * c.r0));
+          }
     if (dmax > 0.0 && mmin < 1.0e300 && rmin < 1.0e300) {
       const int dim3 = domain->dimension == 3;
       const double z = dim3 ? 12.0 : 6.0;
