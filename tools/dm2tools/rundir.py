@@ -20,6 +20,7 @@ The dump is read with MDAnalysis's LAMMPS dump reader. That reader stores positi
 and shifts every frame's box to the origin; :class:`DM2DumpReader` is the same reader that also
 keeps each frame's lower box corner (``ts.data["origin"]``), so :class:`Frame` gives absolute
 LAMMPS coordinates in float64, comparable with ``y_wall`` and with the break positions.
+Heights in the analyses are measured from the impact end (:attr:`Reference.y_impact`).
 """
 
 import gzip
@@ -87,7 +88,9 @@ class RunParams:
     start above it); ``n_elements``, ``n_grains``; copper's ``rho0``, ``c0``, ``s``; ``eta`` the
     viscosity (= C_n, Pa s); ``d`` element diameter (default 1e-6 m); ``rmax`` the bond-break
     distance (default 1.01 d); ``mass`` element mass (default rho0 (sqrt 3 / 2) d^2 x 1 m);
-    ``t_impact`` time of impact (default 0); ``seed``; ``grain_diameter`` (default 12e-6 m).
+    ``t_impact`` time of impact, s (default: the time of the dump's first frame, as the
+    impact decks start the motion there; a deck that continues a restart keeps its step
+    count); ``seed``; ``grain_diameter`` (default 12e-6 m).
     """
 
     v: float
@@ -105,7 +108,7 @@ class RunParams:
     d: float = 1e-6
     rmax: float = None
     mass: float = None
-    t_impact: float = 0.0
+    t_impact: float = None
     seed: int = None
     grain_diameter: float = 12e-6
     raw: dict = field(default_factory=dict, repr=False)
@@ -115,6 +118,11 @@ class RunParams:
             self.rmax = 1.01 * self.d
         if self.mass is None:
             self.mass = self.rho0 * np.sqrt(3.0) / 2.0 * self.d ** 2
+
+    @property
+    def impact_time(self):
+        """``t_impact``, 0 until the dump's first step is known (see :class:`RunDir`)."""
+        return self.t_impact or 0.0
 
     @property
     def hugoniot(self):
@@ -196,7 +204,8 @@ class DM2DumpReader(DumpReader):
     """MDAnalysis's LAMMPS dump reader that also keeps each frame's box origin.
 
     ``ts.data["origin"]`` is (xlo, ylo, zlo) of the frame, the shift the reader subtracted from
-    the positions. Use with ``format="DM2DUMP", topology_format="LAMMPSDUMP"``.
+    the positions. Reading the frames in order does not seek (fast on gzipped dumps). Use with
+    ``format="DM2DUMP", topology_format="LAMMPSDUMP"``.
     """
 
     format = "DM2DUMP"
@@ -210,6 +219,14 @@ class DM2DumpReader(DumpReader):
         ts.data["origin"] = np.array(self._file.lo, dtype=np.float64)
         return ts
 
+    def _read_frame(self, frame):
+        # the next frame is where the file is: no seek. (MDAnalysis's analyses read frame by
+        # frame index, and a seek in a gzipped text file rewinds and decompresses from the
+        # start whenever the text layer has read ahead, which makes a pass quadratic.)
+        if frame == self.ts.frame + 1 and 0 <= frame < self.n_frames:
+            return self._read_next_timestep()
+        return super()._read_frame(frame)
+
 
 def dump_columns(path):
     """Column names of the first frame of a LAMMPS custom dump (gzipped or not)."""
@@ -222,6 +239,16 @@ def dump_columns(path):
             if line.startswith("ITEM: ATOMS"):
                 return line.split()[2:]
     raise ValueError(f"{path} is not a LAMMPS custom dump (no 'ITEM: ATOMS' line)")
+
+
+def first_step(path):
+    """The time step of the first frame of a LAMMPS dump."""
+    opener = gzip.open if str(path).endswith(".gz") else open
+    with opener(path, "rt") as f:
+        for line in f:
+            if line.startswith("ITEM: TIMESTEP"):
+                return int(next(f))
+    raise ValueError(f"{path} has no 'ITEM: TIMESTEP' line")
 
 
 def open_dump(path, dt=1e-11, columns=EXTRA_COLUMNS):
@@ -274,7 +301,7 @@ class Frame:
         box = (origin[0], origin[0] + lengths[0], origin[1], origin[1] + lengths[1])
         data = {k: np.asarray(v)[sel] for k, v in ts.data.items()
                 if isinstance(v, np.ndarray) and v.shape[:1] == (ts.n_atoms,)}
-        return cls(step, step * params.dt - params.t_impact, pos, vel, u, box, data)
+        return cls(step, step * params.dt - params.impact_time, pos, vel, u, box, data)
 
     def column(self, name):
         """An extra column, or a KeyError saying that the dump does not have it."""
@@ -294,9 +321,12 @@ class Reference:
     """What the analyses take from the first frame (the initial state).
 
     ``ids``, ``mol`` per element; ``pos0`` initial positions; ``specimen`` mask (elements that
-    start above the wall, i.e. not the frozen wall); ``surface`` mask (elements that start at
-    the free surface: within ``surface_depth`` of the top of their 1-element-wide column);
-    ``x0``, ``width`` the periodic extent; ``y_wall``, ``y_top`` the specimen's bottom and top.
+    start above the wall or move with the specimen, i.e. not the frozen wall); ``surface``
+    mask (elements that start at the free surface: within ``surface_depth`` of the top of
+    their 1-element-wide column);
+    ``x0``, ``width`` the periodic extent; ``y_impact`` the impact end (the plane between the
+    wall and the specimen: the lowest initial element centre of the specimen minus d/2), from
+    which all heights are measured; ``y_top`` the highest initial element centre.
     """
 
     ids: np.ndarray
@@ -306,12 +336,13 @@ class Reference:
     surface: np.ndarray
     x0: float
     width: float
-    y_wall: float
+    y_impact: float
     y_top: float
 
     @property
     def length(self):
-        return self.y_top - self.y_wall
+        """Initial length of the specimen from the impact end to its top element centres."""
+        return self.y_top - self.y_impact
 
     def wrap_x(self, x):
         """x mapped into [0, width) relative to the box's left edge."""
@@ -333,17 +364,22 @@ class Reference:
     def from_frame(cls, frame, params, ids, surface_depth=None, column=None):
         pos = frame.pos
         mol = np.asarray(frame.data.get("mol", np.ones(len(pos))), dtype=np.int64)
-        y_wall = params.y_wall
-        if y_wall is None:
-            y_wall = pos[:, 1].min() - 0.5 * params.d
-        specimen = pos[:, 1] > y_wall
+        # the wall is what starts at or below y_wall (its top row is at y_wall in the impact
+        # decks: a quarter element of tolerance for the float32 positions) and is at rest;
+        # what moves with the specimen (vy < -v/2) is the specimen wherever it starts
+        y_wall = params.y_wall if params.y_wall is not None else pos[:, 1].min() - params.d
+        specimen = (pos[:, 1] > y_wall + 0.25 * params.d) | (frame.vel[:, 1] < -0.5 * params.v)
+        if not specimen.any():
+            raise ValueError(f"no element starts above y_wall = {y_wall:g} m")
+        y_impact = pos[specimen, 1].min() - 0.5 * params.d
         x0, x1 = frame.box[0], frame.box[1]
         width = params.width if params.width else x1 - x0
-        y_top = pos[specimen, 1].max() if specimen.any() else y_wall
+        y_top = pos[specimen, 1].max()
         column = column or params.d
         surface_depth = params.d if surface_depth is None else surface_depth
         surface = surface_mask(pos, specimen, x0, width, column, surface_depth)
-        return cls(np.asarray(ids), mol, pos.copy(), specimen, surface, x0, width, y_wall, y_top)
+        return cls(np.asarray(ids), mol, pos.copy(), specimen, surface, x0, width, y_impact,
+                   y_top)
 
 
 def surface_mask(pos, specimen, x0, width, column, depth):
@@ -485,6 +521,10 @@ class RunDir:
             raise MissingRunFile(f"{self.path} is not a directory (expected a run directory "
                                  "such as out/impact_89 with run.json and dump.lammpstrj.gz)")
         self.params = RunParams.read(self.path / RUN_JSON_NAME)
+        if self.params.t_impact is None:
+            dump = next((self.path / n for n in DUMP_NAMES if (self.path / n).is_file()), None)
+            if dump is not None:
+                self.params.t_impact = first_step(dump) * self.params.dt
 
     @property
     def name(self):
@@ -529,7 +569,7 @@ class RunDir:
     def frame_at(self, time):
         """Index of the dump frame nearest to ``time`` (s after impact)."""
         steps = frame_steps(self.universe)
-        times = steps * self.params.dt - self.params.t_impact
+        times = steps * self.params.dt - self.params.impact_time
         return int(np.argmin(np.abs(times - time)))
 
 

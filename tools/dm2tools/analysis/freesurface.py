@@ -1,0 +1,188 @@
+"""Free-surface velocity of each surface grain and its dispersion (R5-R8).
+
+Paper (Section IV, Fig. 10): in Mescheryakov's experiment the particle-velocity dispersion
+measured at the back free surface, du_FS (= 2 du_p), "was the largest at the median point of
+the rising shock front"; in the simulation "the particle velocity dispersions were evaluated
+when the average back free surface velocity reached half of the impact velocity" (of the
+experiment, i.e. u_FS = v relative to the initial motion: half of its 2v rise). Because the
+interferometer resolves 3-5 um, "the velocities are averaged over grains that are located at
+the free surface". Paper: du_FS = 13.5 m/s at 89 m/s, 44.6 m/s at 250 m/s; du_p/u_p = 0.076,
+0.083, 0.089 at 89, 175, 250 m/s; the largest dispersion at 40.8 ns (89) and 33.5 ns (250).
+
+Definitions used (VALIDATION.md R5-R8):
+
+* u_FS of a grain = mean y-velocity, relative to the initial motion (vy + v), of its elements
+  that start at the free surface (:class:`FreeSurfaceVelocity` from the dump, or the deck's
+  chunk averages in ``fs_grains.txt``, :func:`from_grain_histories`);
+* the mean free-surface velocity = mean over the surface grains; du_FS(t) = standard deviation
+  over the grains (ddof = 1);
+* median point: the first time the mean crosses ``level`` (default v, half of the 2v rise),
+  interpolated linearly between samples; du_FS there, from the grains' velocities interpolated
+  to that time; du_p = du_FS / 2 and du_p / u_p with u_p = v;
+* time of the largest dispersion: the maximum of du_FS(t) during the rise (between the first
+  crossings of 10 % and 90 % of 2v; to the end of the run if 90 % is never reached).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .base import Dm2Analysis
+
+
+def first_crossing(t, y, level):
+    """First time ``y`` reaches ``level`` going up, linearly interpolated (NaN if never)."""
+    y = np.asarray(y, dtype=np.float64)
+    ok = np.isfinite(y)
+    t, y = np.asarray(t)[ok], y[ok]
+    above = np.nonzero(y >= level)[0]
+    if not len(above):
+        return np.nan
+    k = above[0]
+    if k == 0:
+        return float(t[0])
+    return float(t[k - 1] + (level - y[k - 1]) / (y[k] - y[k - 1]) * (t[k] - t[k - 1]))
+
+
+def interpolate_rows(t, values, at):
+    """``values`` (T, G) interpolated linearly in time to ``at`` (G,)."""
+    k = int(np.clip(np.searchsorted(t, at), 1, len(t) - 1))
+    w = (at - t[k - 1]) / (t[k] - t[k - 1])
+    return (1 - w) * values[k - 1] + w * values[k]
+
+
+@dataclass
+class SurfaceDispersion:
+    """The free-surface dispersion metrics of one run (see the module docstring)."""
+
+    time: np.ndarray          # (T,) s after impact
+    grains: np.ndarray        # (G,) grain ids
+    u: np.ndarray             # (T, G) grain free-surface velocity, relative to initial motion
+    mean: np.ndarray          # (T,)
+    std: np.ndarray           # (T,)
+    v: float
+    level: float
+    t_median: float
+    du_fs: float              # at the median point
+    deviations: np.ndarray    # (G,) each grain's u_FS minus the mean, at the median point
+    t_max: float
+    du_fs_max: float
+    source: str
+    grain_x: np.ndarray = None
+
+    @property
+    def du_p(self):
+        return 0.5 * self.du_fs
+
+    @property
+    def ratio(self):
+        return self.du_p / self.v
+
+    def summary(self):
+        return {"source": self.source, "n_grains": int(len(self.grains)),
+                "level": self.level, "t_median": self.t_median, "du_fs": self.du_fs,
+                "du_p": self.du_p, "du_p_over_up": self.ratio, "t_max_dispersion": self.t_max,
+                "du_fs_max": self.du_fs_max,
+                "u_fs_final": float(np.nanmean(self.mean[-max(1, len(self.mean) // 10):]))}
+
+
+def surface_dispersion(time, u, v, grains=None, level=None, source="", grain_x=None):
+    """Dispersion of the grains' free-surface velocities ``u`` (T, G) at the median point.
+
+    ``u`` relative to the initial motion (0 before the wave arrives, ~2v after). ``level``
+    defaults to v (half of the ideal rise 2v). Returns a :class:`SurfaceDispersion`.
+    """
+    time = np.asarray(time, dtype=np.float64)
+    u = np.asarray(u, dtype=np.float64)
+    level = v if level is None else level
+    n = np.isfinite(u).sum(axis=1)
+    with np.errstate(invalid="ignore"):
+        mean = np.where(n > 0, np.nansum(u, axis=1) / np.maximum(n, 1), np.nan)
+        dev2 = np.nansum((u - mean[:, None]) ** 2, axis=1)
+        std = np.where(n > 1, np.sqrt(dev2 / np.maximum(n - 1, 1)), np.nan)
+    t_med = first_crossing(time, mean, level)
+    if np.isfinite(t_med) and len(time) > 1:
+        at = interpolate_rows(time, u, t_med)
+        du = float(np.nanstd(at, ddof=1)) if np.isfinite(at).sum() > 1 else np.nan
+        deviations = at - np.nanmean(at)
+    else:
+        du, deviations = np.nan, np.full(u.shape[1], np.nan)
+    t10 = first_crossing(time, mean, 0.1 * 2 * v)
+    t90 = first_crossing(time, mean, 0.9 * 2 * v)
+    window = np.isfinite(std) & (time >= (t10 if np.isfinite(t10) else np.inf))
+    if np.isfinite(t90):
+        window &= time <= t90
+    if window.any():
+        k = np.nonzero(window)[0][np.argmax(std[window])]
+        t_max, du_max = float(time[k]), float(std[k])
+    else:
+        t_max, du_max = np.nan, np.nan
+    grains = np.arange(u.shape[1]) if grains is None else np.asarray(grains)
+    return SurfaceDispersion(time, grains, u, mean, std, v, level, t_med, du, deviations,
+                             t_max, du_max, source, grain_x)
+
+
+def from_grain_histories(histories, params, level=None):
+    """:class:`SurfaceDispersion` from ``fs_grains.txt`` (:func:`~dm2tools.rundir.read_fs_grains`).
+
+    Its values are the grains' mean lab-frame vy; u = vy + v.
+    """
+    time = histories.steps * params.dt - params.impact_time
+    return surface_dispersion(time, histories.values + params.v, params.v, histories.grains,
+                              level, source="fs_grains.txt")
+
+
+class FreeSurfaceVelocity(Dm2Analysis):
+    """Free-surface velocity of each surface grain over time, from the dump (R5-R8).
+
+    The surface elements are those of ``reference.surface`` (within one element of the top of
+    their column in the first frame); grains with fewer than ``min_elements`` of them are left
+    out. Per frame, each grain's u_FS is the mean of vy + v over its surface elements.
+
+    Results
+    -------
+    time (F,), grains (G,), grain_x (G,) mean initial x of the grain's surface elements,
+    n_elements (G,), u (F, G); dispersion: the :class:`SurfaceDispersion`.
+    """
+
+    def __init__(self, atoms, params, reference=None, min_elements=3, level=None, **kwargs):
+        super().__init__(atoms, params, reference, **kwargs)
+        self.min_elements = min_elements
+        self.level = level
+
+    def _prepare(self):
+        super()._prepare()
+        ref = self.reference
+        surf = np.nonzero(ref.surface)[0]
+        grains, inv, counts = np.unique(ref.mol[surf], return_inverse=True, return_counts=True)
+        keep = counts >= self.min_elements
+        remap = np.full(len(grains), -1)
+        remap[keep] = np.arange(keep.sum())
+        g = remap[inv]
+        self._idx = surf[g >= 0]
+        self._g = g[g >= 0]
+        self._ng = int(keep.sum())
+        self.results.grains = grains[keep]
+        self.results.n_elements = counts[keep]
+        # mean x per grain on the circle (periodic width)
+        ang = 2 * np.pi * ref.wrap_x(ref.pos0[self._idx, 0]) / ref.width
+        c = np.bincount(self._g, np.cos(ang), self._ng)
+        s = np.bincount(self._g, np.sin(ang), self._ng)
+        self.results.grain_x = np.mod(np.arctan2(s, c), 2 * np.pi) / (2 * np.pi) * ref.width
+        self._u = np.full((self.n_frames, self._ng), np.nan)
+
+    def _single_frame(self):
+        self._record_time()
+        uy = self.frame().u[self._idx, 1]
+        total = np.bincount(self._g, uy, self._ng)
+        self._u[self._frame_index] = total / self.results.n_elements
+
+    def _conclude(self):
+        r = self.results
+        r.time = self._time
+        r.u = self._u
+        r.dispersion = surface_dispersion(r.time, r.u, self.params.v, r.grains, self.level,
+                                          source="dump", grain_x=r.grain_x)
+
+    def summary(self):
+        return self.results.dispersion.summary()

@@ -1,0 +1,629 @@
+"""Vortices of the flow behind the shock front (R3, R4).
+
+Paper (Section IV, Figs. 6, 7, 9): at 89 m/s "a flow field with localized rotational
+deformation" appears, "highly transient", lifetime "on the order of a few nanoseconds"; the two
+major vortices are 10-15 um across, one "within a single grain", the other "at a triple point
+grain boundary"; the latter "has a diameter of about 10 um and the circumferential velocity of
+50 m/s. So, the rotational shear rate of the vortex is on the order of 1e7 1/s" (50 m/s over
+its 5 um radius). At 250 m/s small vortices, "less than 5 um", "became ubiquitous", about 3x
+smaller than at 89 m/s. Definition (VALIDATION.md R3-R4): from the velocity field after removing
+the local mean (bulk) motion.
+
+Method:
+
+1. **Field.** Element velocities on a regular grid of spacing ``h`` by Gaussian kernel
+   regression (width ``sigma``; periodic in x); cells with too few elements nearby (voids, outside
+   the specimen) are left out.
+2. **Bulk motion.** The plane wave's mean motion depends on the height only: the bulk velocity
+   is the median over x of each grid row (the median, because a vortex's 1/r far field shifts
+   the mean of every row it spans); it is subtracted.
+3. **Criterion.** Graftieaux, Michard & Grosjean, Meas. Sci. Technol. 12, 1422 (2001):
+   Gamma_2(P) = <sin(PM, u_M - u_P_mean)> over the grid points M within ``radius`` of P, with
+   u_P_mean the mean velocity of that disk (so Gamma_2 is Galilean invariant and needs no bulk
+   removal; Gamma_1, without the subtraction, is also provided). |Gamma_2| > 2/pi is where
+   rotation dominates strain: the vortex core, whose edge for a Lamb-Oseen vortex is the circle
+   of largest circumferential velocity. Connected cores of one sign at least ``min_area`` large
+   are candidate vortices; the point of largest |Gamma_2| in a core is the first guess of the
+   centre.
+4. **Measure.** Around the guess, a Lamb-Oseen vortex (circulation Gamma, core radius r_c,
+   v_theta = Gamma / (2 pi r) (1 - exp(-r^2 / r_c^2))) in a background flow (uniform plus
+   strain) is fitted by least squares to the element velocities (not to the smoothed grid, so
+   without smoothing bias): centre, r_c, Gamma. The vortex radius is that of the largest
+   circumferential velocity, r_v = 1.1209 r_c, the diameter 2 r_v, the peak circumferential
+   velocity v_theta = 0.6382 Gamma / (2 pi r_c), the shear rate v_theta / r_v (the paper's
+   estimate, 50 m/s over 5 um). A candidate counts if the fit explains at least ``min_fit_r2``
+   of the velocity variance around it and v_theta >= ``min_vtheta``. Model-free cross-check:
+   the azimuthal mean of the circumferential velocity about the centre, relative to the fitted
+   background, and the radius and value of its maximum (``radius_profile``,
+   ``v_theta_profile``; coarser, rings of 0.5 um).
+5. **Where.** Grains of the elements within r_v of the centre holding at least 15 % of them:
+   one = inside a grain, two = at a grain boundary, three or more = at a triple point.
+6. **Lifetime.** Vortices of the same sign in consecutive frames whose centres are closer than
+   ``link_distance`` (or 0.75 r_v) are the same vortex (optimal assignment); a vortex seen in n
+   consecutive frames has the lifetime n x frame interval (within one frame interval).
+"""
+
+import warnings
+
+import numpy as np
+from scipy import ndimage, optimize
+from scipy.optimize import linear_sum_assignment
+
+from .base import Dm2Analysis
+
+#: r of the largest circumferential velocity of a Lamb-Oseen vortex, in units of r_c
+LAMB_OSEEN_RMAX = 1.1209
+#: v_theta(r_max) = LAMB_OSEEN_VMAX * Gamma / (2 pi r_c)
+LAMB_OSEEN_VMAX = 0.6382
+LOCATION_NAMES = {1: "grain", 2: "boundary", 3: "triple point"}
+
+
+# ---------------------------------------------------------------------------------------------
+# the gridded field
+
+
+class GridField:
+    """A velocity field on a regular grid: ``x`` (nx,), ``y`` (ny,) cell centres, ``u``, ``v``
+    (ny, nx) m/s (NaN where ``valid`` is False), periodic in x over ``width``."""
+
+    def __init__(self, x, y, u, v, valid, width, h):
+        self.x, self.y, self.u, self.v, self.valid = x, y, u, v, valid
+        self.width, self.h = width, h
+
+    def minus_bulk(self):
+        """The field minus its row medians (the bulk motion of a plane wave), and the medians.
+
+        The median, not the mean: a vortex adds to the mean of every row it spans (its far
+        field decays only as 1/r), not to the median.
+        """
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)     # rows with no valid cell
+            ub = np.nan_to_num(np.nanmedian(np.where(self.valid, self.u, np.nan), axis=1))
+            vb = np.nan_to_num(np.nanmedian(np.where(self.valid, self.v, np.nan), axis=1))
+        rel = GridField(self.x, self.y, self.u - ub[:, None], self.v - vb[:, None],
+                        self.valid, self.width, self.h)
+        return rel, ub, vb
+
+
+def grid_velocity(pos, vel, x0, width, y0, y1, h=0.5e-6, sigma=0.6e-6, min_fill=0.35):
+    """Gaussian kernel regression of element velocities onto a grid (periodic in x).
+
+    Cells whose smoothed element count is below ``min_fill`` times the typical one (the 75th
+    percentile over the occupied cells) are invalid.
+    """
+    nx = max(1, int(round(width / h)))
+    hx = width / nx
+    ny = max(1, int(np.ceil((y1 - y0) / h)))
+    ix = np.floor(np.mod(pos[:, 0] - x0, width) / hx).astype(np.int64) % nx
+    iy = np.floor((pos[:, 1] - y0) / h).astype(np.int64)
+    inside = (iy >= 0) & (iy < ny)
+    flat = iy[inside] * nx + ix[inside]
+    size = nx * ny
+
+    def smooth(weights):
+        field = np.bincount(flat, weights, size).reshape(ny, nx).astype(np.float64)
+        return ndimage.gaussian_filter(field, sigma / h, mode=("constant", "wrap"), truncate=3.0)
+
+    count = smooth(None)
+    su = smooth(vel[inside, 0])
+    sv = smooth(vel[inside, 1])
+    occupied = count[count > 1e-3 * count.max()] if count.max() > 0 else np.zeros(1)
+    typical = np.percentile(occupied, 75) if len(occupied) else 0.0
+    valid = count > min_fill * typical
+    with np.errstate(invalid="ignore", divide="ignore"):
+        u = np.where(valid, su / count, np.nan)
+        v = np.where(valid, sv / count, np.nan)
+    x = x0 + (np.arange(nx) + 0.5) * hx
+    y = y0 + (np.arange(ny) + 0.5) * h
+    return GridField(x, y, u, v, valid, width, hx)
+
+
+def _padded(a, R, fill):
+    """``a`` padded by R rows of ``fill`` (y) and R periodic columns (x) on each side."""
+    b = np.concatenate([a[:, -R:], a, a[:, :R]], axis=1)
+    pad = np.full((R, b.shape[1]), fill, dtype=b.dtype)
+    return np.concatenate([pad, b, pad], axis=0)
+
+
+def gamma_fields(field, radius):
+    """Graftieaux's Gamma_1 and Gamma_2 of a :class:`GridField` over disks of ``radius``.
+
+    Returns (gamma1, gamma2), (ny, nx), NaN where fewer than 70 % of a disk's points are valid.
+    Vectorised over the grid; the loop is over the disk's offsets only.
+    """
+    R = max(1, int(round(radius / field.h)))
+    offsets = [(di, dj) for di in range(-R, R + 1) for dj in range(-R, R + 1)
+               if 0 < di * di + dj * dj <= R * R]
+    ny, nx = field.u.shape
+    valid = field.valid & np.isfinite(field.u) & np.isfinite(field.v)
+    U = _padded(np.where(valid, field.u, 0.0), R, 0.0)
+    V = _padded(np.where(valid, field.v, 0.0), R, 0.0)
+    M = _padded(valid.astype(np.float64), R, 0.0)
+
+    def view(a, di, dj):
+        return a[R + di: R + di + ny, R + dj: R + dj + nx]
+
+    # mean velocity over the disk, P included
+    su, sv, n = U[R:R + ny, R:R + nx].copy(), V[R:R + ny, R:R + nx].copy(), valid.astype(float)
+    for di, dj in offsets:
+        su += view(U, di, dj)
+        sv += view(V, di, dj)
+        n += view(M, di, dj)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        um, vm = su / n, sv / n
+    g1 = np.zeros((ny, nx))
+    g2 = np.zeros((ny, nx))
+    cnt = np.zeros((ny, nx))
+    tiny = 1e-300
+    for di, dj in offsets:
+        us, vs, ms = view(U, di, dj), view(V, di, dj), view(M, di, dj)
+        inv = 1.0 / np.hypot(dj, di)
+        g1 += ms * (dj * vs - di * us) * inv / np.maximum(np.hypot(us, vs), tiny)
+        wu, wv = us - um, vs - vm
+        g2 += ms * (dj * wv - di * wu) * inv / np.maximum(np.hypot(wu, wv), tiny)
+        cnt += ms
+    good = valid & (cnt >= 0.7 * len(offsets))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        g1 = np.where(good, g1 / cnt, np.nan)
+        g2 = np.where(good, g2 / cnt, np.nan)
+    return g1, g2
+
+
+def swirling_strength(field):
+    """Swirling strength lambda_ci (1/s) of a :class:`GridField` (Zhou et al. 1999), the
+    imaginary part of the complex eigenvalues of the velocity gradient; 0 where they are real."""
+    h = field.h
+    dudy, dudx = np.gradient(field.u, h)
+    dvdy, dvdx = np.gradient(field.v, h)
+    tr = dudx + dvdy
+    det = dudx * dvdy - dudy * dvdx
+    disc = det - 0.25 * tr * tr
+    return np.where(disc > 0, np.sqrt(np.abs(disc)), 0.0)
+
+
+def _label_periodic(mask):
+    """ndimage.label of ``mask``, with regions touching across the periodic x edges merged."""
+    lab, n = ndimage.label(mask)
+    if n == 0:
+        return lab, 0
+    parent = np.arange(n + 1)
+
+    def find(a):
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    for a, b in zip(lab[:, 0], lab[:, -1]):
+        if a and b:
+            ra, rb = find(a), find(b)
+            if ra != rb:
+                parent[max(ra, rb)] = min(ra, rb)
+    roots = np.array([find(a) for a in range(n + 1)])
+    uniq, new = np.unique(roots, return_inverse=True)
+    return new[lab], len(uniq) - 1
+
+
+# ---------------------------------------------------------------------------------------------
+# one vortex
+
+
+def lamb_oseen(dx, dy, circulation, rc):
+    """Velocity (u, v) of a Lamb-Oseen vortex at offsets (dx, dy) from its centre."""
+    r2 = dx * dx + dy * dy
+    with np.errstate(invalid="ignore", divide="ignore"):
+        f = np.where(r2 > 0, circulation / (2 * np.pi * r2) * (-np.expm1(-r2 / (rc * rc))), 0.0)
+    return -f * dy, f * dx
+
+
+def _lamb_oseen_jacobian(dx, dy, p, rc0):
+    """Jacobian (2n, 9) of the fit's residual [u_model - u, v_model - v] with respect to
+    (cx, cy, Gamma, log(r_c/rc0), u0, v0, a, b, c): vortex at (cx, cy) plus the background
+    u = u0 + a dx + b dy, v = v0 + b dx + c dy."""
+    cx, cy, gam, s = p[:4]
+    rc = rc0 * np.exp(s)
+    X, Y = dx - cx, dy - cy
+    r2 = X * X + Y * Y
+    x = r2 / (rc * rc)
+    E = np.exp(-x)
+    small = x < 1e-4
+    xs = np.where(small, 1.0, x)
+    k = gam / (2 * np.pi * rc * rc)
+    # f = k (1 - E) / x and df/d(r^2) = (k / rc^2) (E / x - (1 - E) / x^2), with series near 0
+    f = np.where(small, k * (1 - 0.5 * x), k * (-np.expm1(-xs)) / xs)
+    fp = np.where(small, (k / (rc * rc)) * (-0.5 + x / 3.0),
+                 (k / (rc * rc)) * (E / xs + np.expm1(-xs) / (xs * xs)))
+    dfds = -gam * E / (np.pi * rc * rc)          # df/dlog(r_c)
+    n = len(dx)
+    J = np.zeros((2 * n, 9))
+    J[:n, 0] = 2 * X * Y * fp
+    J[:n, 1] = 2 * Y * Y * fp + f
+    J[n:, 0] = -2 * X * X * fp - f
+    J[n:, 1] = -2 * X * Y * fp
+    J[:n, 2] = -Y * f / gam if gam else 0.0
+    J[n:, 2] = X * f / gam if gam else 0.0
+    J[:n, 3] = -Y * dfds
+    J[n:, 3] = X * dfds
+    J[:n, 4] = 1.0
+    J[n:, 5] = 1.0
+    J[:n, 6] = dx
+    J[:n, 7] = dy
+    J[n:, 7] = dx
+    J[n:, 8] = dy
+    return J
+
+
+def azimuthal_profile(dx, dy, u, v, dr, rmax):
+    """Mean circumferential velocity in rings of width ``dr`` (counter-clockwise positive).
+
+    Returns (r_centres, v_theta, counts)."""
+    r = np.hypot(dx, dy)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        vt = np.where(r > 0, (dx * v - dy * u) / r, 0.0)
+    nb = max(1, int(np.ceil(rmax / dr)))
+    k = np.floor(r / dr).astype(np.int64)
+    sel = k < nb
+    cnt = np.bincount(k[sel], minlength=nb)
+    tot = np.bincount(k[sel], vt[sel], minlength=nb)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        prof = np.where(cnt > 0, tot / np.maximum(cnt, 1), np.nan)
+    return (np.arange(nb) + 0.5) * dr, prof, cnt
+
+
+def profile_peak(r, vt, sign, min_count=None, counts=None):
+    """Radius and value of the largest ``sign``-ed circumferential velocity (parabolic refine)."""
+    s = sign * vt
+    if counts is not None and min_count is not None:
+        s = np.where(counts >= min_count, s, np.nan)
+    if not np.isfinite(s).any():
+        return np.nan, np.nan
+    k = int(np.nanargmax(s))
+    rk, sk = r[k], s[k]
+    if 0 < k < len(s) - 1 and np.isfinite(s[k - 1]) and np.isfinite(s[k + 1]):
+        a, b, c = s[k - 1], s[k], s[k + 1]
+        den = a - 2 * b + c
+        if den < 0:
+            off = 0.5 * (a - c) / den
+            off = float(np.clip(off, -0.5, 0.5))
+            dr = r[1] - r[0]
+            rk = r[k] + off * dr
+            sk = b - 0.25 * (a - c) * off
+    return float(rk), float(sk)
+
+
+def measure_vortex(pos, vel, centre, sign, scale, width, dr=0.5e-6, min_radius=0.5e-6,
+                   min_vtheta=0.0):
+    """Fit and profile of one vortex near ``centre`` from element positions and velocities.
+
+    ``vel`` in any Galilean frame: the background flow is part of the model, uniform plus a
+    symmetric linear part (strain and dilatation, e.g. a plane wave's local profile or other
+    vortices' far fields; its rotation would be the vortex's own). ``scale`` is a first
+    estimate of the radius (it sets the window: 3 scale, at least 3 um). Returns a dict (see
+    :class:`Vortices`), or None when too few elements are near or the azimuthal profile about
+    the guess peaks below 3/4 of ``min_vtheta``.
+    """
+    window = max(3.0 * scale, 3e-6)
+    dx = np.mod(pos[:, 0] - centre[0] + 0.5 * width, width) - 0.5 * width
+    dy = pos[:, 1] - centre[1]
+    near = dx * dx + dy * dy <= window * window
+    if near.sum() < 12:
+        return None
+    dx, dy = dx[near], dy[near]
+    u, v = vel[near, 0], vel[near, 1]
+    u0, v0 = u.mean(), v.mean()
+    # model-free first estimate from the profile about the guess
+    r, vt, cnt = azimuthal_profile(dx, dy, u - u0, v - v0, dr, window)
+    r_guess, vt_guess = profile_peak(r, vt, sign, 3, cnt)
+    if not np.isfinite(r_guess):
+        r_guess, vt_guess = scale, 1.0
+    if vt_guess < 0.75 * min_vtheta:
+        return None                     # too weak to count: spare the fit
+    rc0 = max(r_guess / LAMB_OSEEN_RMAX, min_radius)
+    gam0 = sign * 2 * np.pi * rc0 * max(vt_guess, 1e-3) / LAMB_OSEEN_VMAX
+
+    def background(p, ddx, ddy):
+        # uniform + symmetric gradient (strain and dilatation, no rotation: that is the vortex's)
+        return p[4] + p[6] * ddx + p[7] * ddy, p[5] + p[7] * ddx + p[8] * ddy
+
+    def residual(p):
+        # p[3] = log(r_c / rc0): r_c stays positive without bounds (so MINPACK's fast
+        # Levenberg-Marquardt can be used)
+        mu, mv = lamb_oseen(dx - p[0], dy - p[1], p[2], rc0 * np.exp(p[3]))
+        bu, bv = background(p, dx, dy)
+        return np.concatenate([mu + bu - u, mv + bv - v])
+
+    def jacobian(p):
+        return _lamb_oseen_jacobian(dx, dy, p, rc0)
+
+    vscale = max(abs(vt_guess), 1.0)
+    p0 = [0.0, 0.0, gam0, 0.0, u0, v0, 0.0, 0.0, 0.0]
+    xs = [scale, scale, abs(gam0) + 1e-12, 1.0, vscale, vscale] + [vscale / window] * 3
+    fitted = False
+    try:
+        fit = optimize.least_squares(residual, p0, jac=jacobian, method="lm", x_scale=xs)
+        p = fit.x
+        rc = rc0 * np.exp(p[3])
+        res = fit.fun
+        total = np.concatenate([u - u.mean(), v - v.mean()])
+        r2 = 1.0 - np.sum(res * res) / max(np.sum(total * total), 1e-300)
+        fitted = (bool(fit.success) and np.sign(p[2]) == sign and abs(p[0]) < window / 2
+                  and abs(p[1]) < window / 2 and 0.2 * min_radius < rc < window)
+    except (ValueError, np.linalg.LinAlgError):
+        pass
+    if fitted:
+        cx, cy, gam = p[:3]
+        bu, bv = background(p, dx, dy)
+    else:
+        cx = cy = 0.0
+        gam = rc = r2 = np.nan
+        bu, bv = u0, v0
+    # model-free profile about the (fitted) centre, relative to the local mean motion
+    ddx, ddy = dx - cx, dy - cy
+    r, vt, cnt = azimuthal_profile(ddx, ddy, u - bu, v - bv, dr, window)
+    rv_prof, vt_prof = profile_peak(r, vt, sign, 3, cnt)
+    rv = LAMB_OSEEN_RMAX * rc
+    vtheta = LAMB_OSEEN_VMAX * abs(gam) / (2 * np.pi * rc) if fitted else np.nan
+    return {"x": float(np.mod(centre[0] + cx, width)), "y": float(centre[1] + cy),
+            "sign": int(sign), "radius": float(rv), "v_theta": float(vtheta),
+            "radius_profile": rv_prof, "v_theta_profile": vt_prof,
+            "core_radius": float(rc), "circulation": float(gam), "fit_r2": float(r2),
+            "fitted": fitted, "profile_r": r, "profile_vt": sign * vt}
+
+
+def vortex_location(pos, mol, centre, radius, width, share=0.15):
+    """Number of grains holding at least ``share`` of the elements within ``radius``."""
+    dx = np.mod(pos[:, 0] - centre[0] + 0.5 * width, width) - 0.5 * width
+    dy = pos[:, 1] - centre[1]
+    r2 = dx * dx + dy * dy
+    near = r2 <= radius * radius
+    if near.sum() < 3:
+        near = np.zeros_like(near)
+        near[np.argsort(r2)[:3]] = True
+    _, counts = np.unique(mol[near], return_counts=True)
+    return int(np.sum(counts >= share * near.sum()))
+
+
+def find_vortices(pos, vel, x0, width, y0, y1, h=0.5e-6, sigma=0.6e-6, radius=2e-6,
+                  min_area=None, min_vtheta=0.0, min_radius=0.75e-6, min_fit_r2=0.5,
+                  max_count=200):
+    """The vortices of one velocity field (steps 1-4 of the module docstring).
+
+    ``pos``, ``vel`` (N, 2) of the elements, ``vel`` in any Galilean frame (Gamma_2 and the fit
+    do not depend on it); the grid spans x0..x0+width (periodic) and y0..y1. ``h``, ``sigma``:
+    grid spacing and kernel width; ``radius``: of the Gamma disks; cores smaller than
+    ``min_area`` (default pi (1 um)^2) are ignored; a vortex counts with v_theta >=
+    ``min_vtheta``, r_v >= ``min_radius`` and a fit explaining >= ``min_fit_r2`` of the
+    velocity variance around it; at most ``max_count`` cores (the largest) are fitted.
+    Returns (list of vortex dicts, the gridded field relative to the row-median bulk motion,
+    Gamma_2, the bulk (ub, vb) per grid row).
+    """
+    field = grid_velocity(pos, vel, x0, width, y0, y1, h, sigma)
+    # Gamma_2 is Galilean invariant (it subtracts the disk's own mean): no bulk removal needed,
+    # and none wanted, for a bulk profile that varies with y would add its shear as rotation.
+    _, g2 = gamma_fields(field, radius)
+    rel, ub, vb = field.minus_bulk()
+    min_area = np.pi * (1e-6) ** 2 if min_area is None else min_area
+    candidates = []
+    for sign in (1, -1):
+        core = np.nan_to_num(sign * g2, nan=0.0) > 2 / np.pi
+        lab, n = _label_periodic(core)
+        if n == 0:
+            continue
+        idx = np.arange(1, n + 1)
+        area = ndimage.sum_labels(core, lab, idx) * field.h * h
+        peak = ndimage.maximum_position(np.nan_to_num(sign * g2, nan=-np.inf), lab, idx)
+        for a, (iy, ix) in zip(area, peak):
+            if a >= min_area:
+                candidates.append((a, sign, field.x[ix], field.y[iy]))
+    candidates.sort(key=lambda c: -c[0])
+    found = []
+    for a, sign, cx, cy in candidates[:max_count]:
+        scale = max(np.sqrt(a / np.pi), min_radius)
+        vx = measure_vortex(pos, vel, (cx, cy), sign, scale, width, min_vtheta=min_vtheta)
+        if vx is None or not vx["fitted"]:
+            continue
+        if (vx["radius"] < min_radius or not vx["v_theta"] >= min_vtheta
+                or not vx["fit_r2"] >= min_fit_r2):
+            continue
+        vx["area_radius"] = float(np.sqrt(a / np.pi))
+        found.append(vx)
+    # one vortex per core: drop a vortex centred within a stronger one of the same sign
+    found.sort(key=lambda f: -abs(f["v_theta"] * f["radius"]))
+    kept = []
+    for f in found:
+        if not any(k["sign"] == f["sign"] and np.hypot(
+                np.mod(f["x"] - k["x"] + width / 2, width) - width / 2, f["y"] - k["y"])
+                < max(k["radius"], f["radius"]) for k in kept):
+            kept.append(f)
+    found = kept
+    return found, rel, g2, (ub, vb)
+
+
+# ---------------------------------------------------------------------------------------------
+# tracking
+
+
+def track_vortices(frame, x, y, sign, radius, width, link_distance=1.5e-6):
+    """Track ids linking vortices of the same sign in consecutive frames (optimal assignment).
+
+    All arguments are 1-D arrays over the vortices of all frames; returns (n,) track ids.
+    """
+    track = np.full(len(frame), -1, dtype=np.int64)
+    if not len(frame):
+        return track
+    next_id = 0
+    frames = np.unique(frame)
+    prev = np.zeros(0, dtype=np.int64)
+    prev_frame = None
+    for f in frames:
+        cur = np.nonzero(frame == f)[0]
+        if prev_frame is not None and f == prev_frame + 1 and len(prev) and len(cur):
+            dx = np.mod(x[cur][:, None] - x[prev][None, :] + width / 2, width) - width / 2
+            dy = y[cur][:, None] - y[prev][None, :]
+            dist = np.hypot(dx, dy)
+            limit = np.maximum(link_distance, 0.75 * np.maximum(radius[cur][:, None],
+                                                                 radius[prev][None, :]))
+            bad = (dist > limit) | (sign[cur][:, None] != sign[prev][None, :])
+            cost = np.where(bad, 1e6, dist / limit)
+            rows, cols = linear_sum_assignment(cost)
+            for i, j in zip(rows, cols):
+                if not bad[i, j]:
+                    track[cur[i]] = track[prev[j]]
+        for i in cur:
+            if track[i] < 0:
+                track[i] = next_id
+                next_id += 1
+        prev, prev_frame = cur, f
+    return track
+
+
+# ---------------------------------------------------------------------------------------------
+# the analysis
+
+
+class Vortices(Dm2Analysis):
+    """Vortices of each frame, tracked across frames (R3, R4).
+
+    Parameters (beyond :class:`Dm2Analysis`'s)
+    ----------
+    h, sigma : float
+        grid spacing and kernel width of the gridded field, m (defaults 0.5e-6, 0.6e-6).
+    radius : float
+        radius of the Gamma disks, m (default 2e-6).
+    min_vtheta : float
+        smallest peak circumferential velocity that counts, m/s (default 5 % of v).
+    min_radius : float
+        smallest vortex radius that counts, m (default 0.75e-6).
+    time_of_interest : float
+        time after impact (s) of the snapshot reported (default 14 ns below 170 m/s, 18 ns
+        above: the paper's Figs. 6 and 9).
+    link_distance : float
+        largest centre displacement between frames of one vortex, m (default 1.5e-6).
+    wall_margin : float
+        vortices centred closer than this to the impact end (the wall contact) are left out,
+        m (default 3e-6).
+
+    Results
+    -------
+    time (F,), count (F,) vortices per frame; vortices: dict of 1-D arrays over all vortices of
+    all frames (frame, time, x, y, height (above the impact end), sign, radius, diameter,
+    v_theta, shear_rate, core_radius, circulation, fit_r2, radius_profile, v_theta_profile,
+    area_radius, n_grains, location, track); tracks: dict of arrays per
+    track (track, first_time, n_frames, lifetime, max_diameter, location).
+    """
+
+    def __init__(self, atoms, params, reference=None, h=0.5e-6, sigma=0.6e-6, radius=2e-6,
+                 min_vtheta=None, min_radius=0.75e-6, time_of_interest=None,
+                 link_distance=1.5e-6, wall_margin=3e-6, **kwargs):
+        super().__init__(atoms, params, reference, **kwargs)
+        self.wall_margin = wall_margin
+        self.h, self.sigma, self.radius = h, sigma, radius
+        self.min_vtheta = 0.05 * params.v if min_vtheta is None else min_vtheta
+        self.min_radius = min_radius
+        self.time_of_interest = (time_of_interest if time_of_interest is not None
+                                 else (14e-9 if params.v < 170 else 18e-9))
+        self.link_distance = link_distance
+
+    def _prepare(self):
+        super()._prepare()
+        self._rows = []
+        self._count = np.zeros(self.n_frames, dtype=int)
+
+    def _single_frame(self):
+        self._record_time()
+        frame = self.frame()
+        ref = self.reference
+        sel = ref.specimen
+        pos, vel = frame.pos[sel], frame.vel[sel]
+        top = pos[:, 1].max() + 2e-6
+        found, _, _, _ = find_vortices(pos, vel, ref.x0, ref.width, ref.y_impact, top, self.h,
+                                       self.sigma, self.radius, min_vtheta=self.min_vtheta,
+                                       min_radius=self.min_radius)
+        mol = ref.mol[sel]
+        found = [vx for vx in found if vx["y"] - ref.y_impact > self.wall_margin]
+        for vx in found:
+            vx["n_grains"] = vortex_location(pos, mol, (vx["x"], vx["y"]), vx["radius"],
+                                             ref.width)
+            vx["frame"] = self._frame_index
+            vx["time"] = frame.time
+            self._rows.append(vx)
+        self._count[self._frame_index] = len(found)
+
+    _COLUMNS = ("frame", "time", "x", "y", "sign", "radius", "v_theta", "core_radius",
+                "circulation", "fit_r2", "radius_profile", "v_theta_profile", "area_radius",
+                "n_grains")
+
+    def _conclude(self):
+        r = self.results
+        r.time = self._time
+        r.count = self._count
+        vt = {c: np.array([row[c] for row in self._rows], dtype=np.float64)
+              for c in self._COLUMNS}
+        for c in ("frame", "sign", "n_grains"):
+            vt[c] = vt[c].astype(np.int64)
+        vt["diameter"] = 2 * vt["radius"]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            vt["shear_rate"] = vt["v_theta"] / vt["radius"]
+        vt["location"] = np.array([LOCATION_NAMES[min(n, 3)] for n in vt["n_grains"]],
+                                  dtype=object)
+        vt["track"] = track_vortices(vt["frame"], vt["x"], vt["y"], vt["sign"], vt["radius"],
+                                     self.reference.width, self.link_distance)
+        vt["height"] = vt["y"] - self.reference.y_impact
+        r.vortices = vt
+        r.profiles = [(row["profile_r"], row["profile_vt"]) for row in self._rows]
+        r.tracks = self._tracks(vt)
+
+    def _tracks(self, vt):
+        ids = np.unique(vt["track"])
+        dt = self.params.frame_interval
+        out = {"track": ids, "first_time": np.zeros(len(ids)), "n_frames": np.zeros(len(ids),
+                                                                                      int),
+               "lifetime": np.zeros(len(ids)), "max_diameter": np.zeros(len(ids))}
+        for k, t in enumerate(ids):
+            m = vt["track"] == t
+            out["first_time"][k] = vt["time"][m].min()
+            out["n_frames"][k] = m.sum()
+            out["lifetime"][k] = m.sum() * dt
+            out["max_diameter"][k] = np.nanmax(vt["diameter"][m])
+        return out
+
+    def at(self, time=None):
+        """Indices of the vortices of the frame nearest ``time`` (default time_of_interest),
+        largest diameter first."""
+        time = self.time_of_interest if time is None else time
+        r = self.results
+        if not len(r.time):
+            return np.zeros(0, dtype=int)
+        f = int(np.nanargmin(np.abs(r.time - time)))
+        idx = np.nonzero(r.vortices["frame"] == f)[0]
+        return idx[np.argsort(-r.vortices["diameter"][idx])]
+
+    def summary(self):
+        r = self.results
+        vt = r.vortices
+        out = {"time_of_interest": self.time_of_interest, "n_vortices": int(len(vt["x"])),
+               "frames": int(self.n_frames),
+               "mean_count": float(np.mean(r.count)) if len(r.count) else 0.0}
+        if len(vt["x"]):
+            out["median_diameter"] = float(np.nanmedian(vt["diameter"]))
+            out["median_v_theta"] = float(np.nanmedian(vt["v_theta"]))
+            out["median_shear_rate"] = float(np.nanmedian(vt["shear_rate"]))
+            out["location_fractions"] = {name: float(np.mean(vt["location"] == name))
+                                         for name in LOCATION_NAMES.values()}
+            out["boundary_fraction"] = float(np.mean(vt["n_grains"] >= 2))
+        tr = r.tracks
+        multi = tr["n_frames"] >= 2
+        out["n_tracks"] = int(len(tr["track"]))
+        out["median_lifetime"] = float(np.median(tr["lifetime"][multi])) if multi.any() else (
+            float(self.params.frame_interval) if len(tr["track"]) else np.nan)
+        out["max_lifetime"] = float(tr["lifetime"].max()) if len(tr["track"]) else np.nan
+        snap = self.at()
+        out["snapshot"] = [
+            {k: (vt[k][i].item() if hasattr(vt[k][i], "item") else vt[k][i])
+             for k in ("time", "x", "height", "diameter", "v_theta", "shear_rate",
+                       "core_radius", "location", "sign", "track")}
+            for i in snap[:5]]
+        if len(snap):
+            out["snapshot_median_diameter"] = float(np.median(vt["diameter"][snap]))
+            out["snapshot_count"] = int(len(snap))
+        return out

@@ -1,0 +1,131 @@
+"""A campaign: several seeds x several impact velocities, run with LAMMPS, then one report.
+
+:class:`ImpactDeck` is the one place that knows the impact deck's file and variables
+(``inputs/impact.in``, run from ``inputs/`` because it includes ``copper.in`` and builds its
+specimen relative to it; ``-var v``, ``-var seed``, ``-var out``). :func:`plan` lists the runs,
+:func:`run_campaign` runs what is missing (one at a time, each on ``np`` MPI ranks), analyses
+every run and writes the aggregated report.
+"""
+
+import os
+import shlex
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+
+def repo_root(start=None):
+    """The repository root: the first folder up from ``start`` (default: cwd) with inputs/ and
+    tools/, else the one this package sits in."""
+    here = Path(start or os.getcwd()).resolve()
+    for d in (here, *here.parents):
+        if (d / "inputs").is_dir() and (d / "tools").is_dir():
+            return d
+    return Path(__file__).resolve().parents[2]
+
+
+@dataclass(frozen=True)
+class ImpactDeck:
+    """The impact deck and its variables (the only place in the package that names them).
+
+    ``path`` the deck; it is run from its own folder (``-in <name>``) since it includes files
+    relative to it. ``variables`` maps the campaign's parameters to the deck's variable names.
+    """
+
+    path: Path
+    velocity_var: str = "v"
+    seed_var: str = "seed"
+    out_var: str = "out"
+
+    @classmethod
+    def default(cls, root=None):
+        return cls(repo_root(root) / "inputs" / "impact.in")
+
+    @property
+    def cwd(self):
+        return Path(self.path).resolve().parent
+
+    def command(self, v, seed, out, np=1, lmp="lmp", mpirun="mpirun"):
+        """The argv that runs one impact, ``mpirun -np N lmp -in <deck> -var v V -var seed S
+        -var out OUT`` (run in :attr:`cwd`; ``out`` absolute; LAMMPS's log before the deck's
+        own ``log`` command goes to OUT/log.setup.lammps)."""
+        out = Path(out).resolve()
+        return [mpirun, "-np", str(np), lmp, "-nocite", "-log", str(out / "log.setup.lammps"),
+                "-in", Path(self.path).name, "-var", self.velocity_var, f"{v:g}",
+                "-var", self.seed_var, str(seed), "-var", self.out_var, str(out)]
+
+
+@dataclass
+class PlannedRun:
+    v: float
+    seed: int
+    out: Path
+    cmd: list
+    done: bool
+
+    def shell(self, cwd):
+        return f"cd {shlex.quote(str(cwd))} && " + " ".join(shlex.quote(c) for c in self.cmd)
+
+
+def run_is_complete(out):
+    """A run folder holds run.json, a dump and a log that ended (the deck's own log.lammps,
+    or the log.setup.lammps the campaign asks lmp for)."""
+    out = Path(out)
+    dump = (out / "dump.lammpstrj.gz").is_file() or (out / "dump.lammpstrj").is_file()
+    ended = any(log.is_file() and "Total wall time" in log.read_text(errors="replace")
+                for log in (out / "log.lammps", out / "log.setup.lammps"))
+    return (out / "run.json").is_file() and dump and ended
+
+
+def plan(deck, velocities, seeds, out_root, np=1, lmp="lmp", mpirun="mpirun"):
+    """The runs of a campaign: one per (velocity, seed), in out_root/v<V>_s<seed>/."""
+    runs = []
+    for v in velocities:
+        for seed in seeds:
+            out = Path(out_root) / f"v{v:g}_s{seed}"
+            runs.append(PlannedRun(v, seed, out, deck.command(v, seed, out, np, lmp, mpirun),
+                                   run_is_complete(out)))
+    return runs
+
+
+def run_campaign(deck, velocities, seeds, out_root, np=1, lmp="lmp", mpirun="mpirun",
+                 dry_run=False, force=False, analyze=True, verbose=True, echo=print):
+    """Run (what is missing of) a campaign, analyse each run and write the report.
+
+    Returns the planned runs. With ``dry_run`` only prints the commands.
+    """
+    runs = plan(deck, velocities, seeds, out_root, np, lmp, mpirun)
+    for r in runs:
+        state = "done, skipped" if r.done and not force else "to run"
+        echo(f"{r.shell(deck.cwd)}    # {state}")
+    if dry_run:
+        return runs
+    if not Path(deck.path).is_file():
+        raise FileNotFoundError(f"{deck.path} is missing: the impact deck the campaign runs")
+    exe = lmp if os.sep in lmp else shutil.which(lmp)
+    if exe is None:
+        raise FileNotFoundError(f"{lmp} is not on PATH: source env.sh first")
+    for r in runs:
+        if r.done and not force:
+            continue
+        r.out.mkdir(parents=True, exist_ok=True)
+        echo(f"[campaign] v = {r.v:g} m/s, seed {r.seed} -> {r.out}")
+        with open(r.out / "screen.txt", "w") as screen:
+            proc = subprocess.run(r.cmd, cwd=deck.cwd, stdout=screen, stderr=subprocess.STDOUT)
+        if proc.returncode != 0:
+            tail = (r.out / "screen.txt").read_text(errors="replace").splitlines()[-15:]
+            raise RuntimeError(f"{' '.join(r.cmd)} exited with {proc.returncode} (in "
+                               f"{deck.cwd}); last lines of {r.out / 'screen.txt'}:\n"
+                               + "\n".join(tail))
+        r.done = True
+    if analyze:
+        from .cli import analyze_and_report
+        analyze_and_report([r.out for r in runs], Path(out_root) / "report", verbose=verbose,
+                           echo=echo)
+    return runs
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit("use: dm2 campaign --help")

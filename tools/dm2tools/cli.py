@@ -1,0 +1,247 @@
+"""The ``dm2`` command: the analyses of DM2 impact runs, the report and the campaign.
+
+    dm2 analyze out/impact_89 [out/impact_250 ...]   all analyses, figures, metrics, report
+    dm2 report out/impact_89 [...]                   the report from existing metrics
+    dm2 campaign --seeds 3 --velocities 89 175 250 --np 2 [--dry-run]
+    dm2 front | stress | freesurface | vortices | distributions | ejecta RUN
+                                                     one analysis, its summary and figures
+    dm2 calibrate ...                                the Hugoniot calibration (issue 5)
+
+Run ``dm2 <command> --help`` for the options. Each run's figures and its ``metrics.json`` go
+to ``<run>/analysis/``; ``report.md`` and the report's ``metrics.json`` (all runs, mean and
+std per velocity) go to ``--out``, by default the run directory for one run and ``report/``
+in the runs' common parent for several.
+"""
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+from . import __version__
+
+NS = 1e-9
+
+SINGLE = {
+    "front": ("the shock front per column, its roughness and U_s (R2)", ("front_xt",)),
+    "stress": ("the pressure behind the front against the jump conditions (R1)",
+               ("stress_history",)),
+    "freesurface": ("free-surface velocity per surface grain and its dispersion (R5-R8)",
+                    ("free_surface_history", "free_surface_deviation")),
+    "vortices": ("vortices: centres, diameters, v_theta, shear rate, lifetime, location (R3-R4)",
+                 ("velocity_field", "vortex_zoom")),
+    "distributions": ("particle-velocity distributions in grains, relaxation (R10)",
+                      ("distributions",)),
+    "ejecta": ("ejecta from the free surface and the breaks that freed them (R11-R12)",
+               ("ejecta",)),
+}
+
+
+def _options(args):
+    """Per-analysis keyword options from the command line."""
+    opts = {}
+    if getattr(args, "time", None) is not None:
+        t = args.time * NS
+        opts["vortices"] = {"time_of_interest": t}
+        opts["distributions"] = {"time": t}
+        opts["front"] = {"time_of_interest": t}
+    if getattr(args, "grains", None):
+        opts.setdefault("distributions", {})["grains"] = args.grains
+    return opts
+
+
+def analyze_one(run_dir, names=None, figures=True, verbose=True, options=None, echo=print):
+    """Analyse one run: metrics.json and the figures in <run>/analysis/. Returns
+    (metrics, {figure: path})."""
+    from . import figures as figs
+    from .pipeline import ANALYSES, analyze_run, write_metrics
+
+    names = names or ANALYSES
+    analysis = analyze_run(run_dir, names, verbose=verbose, **(options or {}))
+    out = Path(run_dir) / "analysis"
+    write_metrics(analysis.metrics, out / "metrics.json")
+    made = figs.all_figures(analysis, out) if figures else {}
+    echo(f"[dm2] {run_dir}: {out / 'metrics.json'}" + (f", {len(made)} figures" if made
+                                                        else ""))
+    for note in analysis.notes:
+        echo(f"[dm2]   note: {note}")
+    return analysis.metrics, {k: str(v) for k, v in made.items()}
+
+
+def default_report_dir(runs):
+    """One run: the run directory itself (its analysis/ holds the run's own metrics.json);
+    several: report/ in their common parent."""
+    runs = [Path(r).resolve() for r in runs]
+    if len(runs) == 1:
+        return runs[0]
+    common = Path(os.path.commonpath([str(r) for r in runs]))
+    return common / "report"
+
+
+def analyze_and_report(runs, out=None, names=None, figures=True, verbose=True, options=None,
+                       echo=print):
+    """``dm2 analyze``: every run, then the report of all of them."""
+    from .report import build_report
+
+    all_metrics, all_figs = [], {}
+    for r in runs:
+        m, f = analyze_one(r, names, figures, verbose, options, echo)
+        all_metrics.append(m)
+        all_figs[m["run"]] = f
+    out = Path(out) if out else default_report_dir(runs)
+    report, mpath = build_report(all_metrics, out, all_figs)
+    echo(f"[dm2] report: {report}  metrics: {mpath}")
+    return report
+
+
+def cmd_analyze(args):
+    names = args.only.split(",") if args.only else None
+    analyze_and_report(args.runs, args.out, names, not args.no_figures, not args.quiet,
+                       _options(args))
+    return 0
+
+
+def cmd_report(args):
+    from .report import build_report, load_run_metrics
+
+    metrics = [load_run_metrics(r) for r in args.runs]
+    figs = {}
+    for r, m in zip(args.runs, metrics):
+        folder = Path(r) / "analysis"
+        figs[m["run"]] = {p.stem: str(p) for p in sorted(folder.glob("*.png"))}
+    out = Path(args.out) if args.out else default_report_dir(args.runs)
+    report, mpath = build_report(metrics, out, figs)
+    print(f"[dm2] report: {report}  metrics: {mpath}")
+    return 0
+
+
+def cmd_campaign(args):
+    from .campaign import ImpactDeck, repo_root, run_campaign
+
+    root = repo_root()
+    deck = ImpactDeck(Path(args.deck).resolve()) if args.deck else ImpactDeck.default(root)
+    out = Path(args.out) if args.out else root / "out" / "campaign"
+    seeds = list(range(args.seed0, args.seed0 + args.seeds))
+    run_campaign(deck, args.velocities, seeds, out.resolve(), np=args.np, lmp=args.lmp,
+                 mpirun=args.mpirun, dry_run=args.dry_run, force=args.force,
+                 analyze=not args.no_analyze, verbose=not args.quiet)
+    return 0
+
+
+def cmd_single(args):
+    from . import figures as figs
+    from .pipeline import analyze_run, clean
+
+    analysis = analyze_run(args.run, [args.command], verbose=not args.quiet, **_options(args))
+    m = analysis.metrics
+    summary = {k: m[k] for k in (args.command, "reynolds", "breaks") if k in m}
+    print(json.dumps(clean(summary), indent=2))
+    out = Path(args.run) / "analysis"
+    out.mkdir(parents=True, exist_ok=True)
+    (out / f"{args.command}.json").write_text(json.dumps(clean(summary), indent=2) + "\n")
+    for name in SINGLE[args.command][1]:
+        if figs.NEEDS[name] == ("surface",) and analysis.surface is None:
+            continue
+        path = figs.ALL[name](analysis, out)
+        print(f"[dm2] figure: {path}")
+    return 0
+
+
+def cmd_calibrate(args, rest):
+    from . import calibrate
+    return calibrate.main(rest)
+
+
+def build_parser():
+    ap = argparse.ArgumentParser(
+        prog="dm2", description="Analysis of DM2 shock-impact runs (Yano & Horie, PRB 59, "
+                                "13672 (1999)): the paper's Section IV from the LAMMPS dumps.",
+        formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    ap.add_argument("--version", action="version", version=f"dm2tools {__version__}")
+    sub = ap.add_subparsers(dest="command", metavar="command")
+
+    def common(p):
+        p.add_argument("--quiet", action="store_true", help="no progress bar")
+        p.add_argument("--time", type=float, default=None, metavar="NS",
+                       help="time after impact (ns) of the snapshots (velocity field, vortex "
+                            "zooms, three-grain distributions); default 14 ns below 170 m/s, "
+                            "18 ns above (the paper's Figs. 6 and 9)")
+        p.add_argument("--grains", type=int, nargs=3, metavar=("A", "B", "C"),
+                       help="molecule ids of the three grains of the distribution figure "
+                            "(default: in the front, l/2 and l behind it)")
+
+    p = sub.add_parser("analyze", help="all analyses of one or more runs, figures, metrics.json "
+                                       "and report.md",
+                       description="Analyse each run directory (run.json, dump.lammpstrj.gz, "
+                                   "optional fs_grains.txt and breaks.dump): figures and "
+                                   "metrics.json in <run>/analysis/, then report.md and "
+                                   "metrics.json of all runs (mean ± std per velocity).")
+    p.add_argument("runs", nargs="+", help="run directories, e.g. out/impact_89")
+    p.add_argument("--out", help="folder of report.md and the report's metrics.json "
+                                 "(default: the run directory for one run, report/ in the "
+                                 "common parent of several)")
+    p.add_argument("--only", help="comma-separated analyses (default all): "
+                                  + ",".join(SINGLE))
+    p.add_argument("--no-figures", action="store_true", help="metrics only")
+    common(p)
+    p.set_defaults(func=cmd_analyze)
+
+    p = sub.add_parser("report", help="report.md and metrics.json from runs already analysed",
+                       description="Aggregate <run>/analysis/metrics.json of each run into "
+                                   "report.md and metrics.json (no re-analysis).")
+    p.add_argument("runs", nargs="+")
+    p.add_argument("--out", help="folder of the report (default as for analyze)")
+    p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser("campaign", help="seeds x velocities with LAMMPS, then one report",
+                       description="Run inputs/impact.in for every velocity and seed (from "
+                                   "inputs/, on --np MPI ranks, one run at a time; runs already "
+                                   "complete are skipped), analyse them and write "
+                                   "<out>/report/report.md.")
+    p.add_argument("--seeds", type=int, default=3, help="number of seeds (default 3)")
+    p.add_argument("--seed0", type=int, default=1, help="first seed (default 1)")
+    p.add_argument("--velocities", type=float, nargs="+", default=[89.0, 175.0, 250.0],
+                   help="impact velocities, m/s (default 89 175 250)")
+    p.add_argument("--np", type=int, default=1, help="MPI ranks per run (default 1)")
+    p.add_argument("--out", help="campaign folder (default out/campaign)")
+    p.add_argument("--deck", help="impact deck (default inputs/impact.in); it must take "
+                                  "-var v, -var seed and -var out")
+    p.add_argument("--lmp", default="lmp", help="LAMMPS executable (default lmp on PATH)")
+    p.add_argument("--mpirun", default="mpirun", help="MPI launcher (default mpirun)")
+    p.add_argument("--dry-run", action="store_true", help="print the commands, run nothing")
+    p.add_argument("--force", action="store_true", help="run again runs already complete")
+    p.add_argument("--no-analyze", action="store_true", help="only run LAMMPS")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.set_defaults(func=cmd_campaign)
+
+    for name, (helptext, fig_names) in SINGLE.items():
+        p = sub.add_parser(name, help=helptext,
+                           description=f"{helptext[0].upper()}{helptext[1:]}: prints its "
+                                       "summary, writes <run>/analysis/" + name + ".json"
+                                       + (" and " + ", ".join(f + ".png" for f in fig_names)
+                                          if fig_names else "") + ".")
+        p.add_argument("run", help="run directory")
+        common(p)
+        p.set_defaults(func=cmd_single)
+
+    sub.add_parser("calibrate", help="Hugoniot calibration of alpha (dm2tools.calibrate; "
+                                     "`dm2 calibrate --help`)", add_help=False)
+    return ap
+
+
+def main(argv=None):
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] == "calibrate":
+        return cmd_calibrate(None, argv[1:])
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    if not getattr(args, "func", None):
+        ap.print_help()
+        return 2
+    try:
+        return args.func(args)
+    except (FileNotFoundError, ValueError, KeyError, RuntimeError) as err:
+        msg = err.args[0] if isinstance(err, KeyError) and err.args else err
+        print(f"dm2 {args.command}: error: {msg}", file=sys.stderr)
+        return 1
