@@ -65,10 +65,15 @@ PairDM2::PairDM2(LAMMPS *lmp) : Pair(lmp)
   ediss_cum = nbreak_cum = nlink_cum = 0.0;
   record_events_flag = 0;
 
-  // placeholder so that the history fix keeps its place in the fix list
+  // placeholder so that the history fix keeps its place in the fix list. The ID is
+  // fixed (not numbered by pair instance): a restart read in another process must find
+  // the history under the name it was written with, whatever pair styles came before
   fix_history = nullptr;
-  fix_dummy = dynamic_cast<FixDummy *>(
-      modify->add_fix("NEIGH_HISTORY_DM2_DUMMY" + std::to_string(instance_me) + " all DUMMY"));
+  if (modify->get_fix_by_id("NEIGH_HISTORY_DM2_DUMMY") ||
+      modify->get_fix_by_id("NEIGH_HISTORY_DM2"))
+    error->all(FLERR, "Pair style dm2 can be defined once: a second instance (e.g. two dm2 "
+                      "sub-styles of pair hybrid) is not supported");
+  fix_dummy = dynamic_cast<FixDummy *>(modify->add_fix("NEIGH_HISTORY_DM2_DUMMY all DUMMY"));
 }
 
 /* ---------------------------------------------------------------------- */
@@ -79,9 +84,9 @@ PairDM2::~PairDM2()
   delete[] svector;
   delete[] pvector;
   if (!fix_history)
-    modify->delete_fix("NEIGH_HISTORY_DM2_DUMMY" + std::to_string(instance_me));
+    modify->delete_fix("NEIGH_HISTORY_DM2_DUMMY");
   else
-    modify->delete_fix("NEIGH_HISTORY_DM2" + std::to_string(instance_me));
+    modify->delete_fix("NEIGH_HISTORY_DM2");
   if (allocated) {
     memory->destroy(setflag);
     memory->destroy(cutsq);
@@ -446,15 +451,13 @@ void PairDM2::init_style()
   neighbor->add_request(this, NeighConst::REQ_DEFAULT);
 
   if (fix_history == nullptr) {
-    auto cmd =
-        fmt::format("NEIGH_HISTORY_DM2{} all DM2_NEIGH_HISTORY {}", instance_me, (int) NHIST);
+    auto cmd = fmt::format("NEIGH_HISTORY_DM2 all DM2_NEIGH_HISTORY {}", (int) NHIST);
     fix_history = dynamic_cast<FixNeighHistory *>(
-        modify->replace_fix("NEIGH_HISTORY_DM2_DUMMY" + std::to_string(instance_me), cmd, 1));
+        modify->replace_fix("NEIGH_HISTORY_DM2_DUMMY", cmd, 1));
     fix_history->pair = this;
     fix_history->use_bit_flag = 0;
   } else {
-    fix_history = dynamic_cast<FixNeighHistory *>(
-        modify->get_fix_by_id("NEIGH_HISTORY_DM2" + std::to_string(instance_me)));
+    fix_history = dynamic_cast<FixNeighHistory *>(modify->get_fix_by_id("NEIGH_HISTORY_DM2"));
     if (!fix_history) error->all(FLERR, "Could not find pair dm2 fix neigh history ID");
     fix_history->use_bit_flag = 0;
   }

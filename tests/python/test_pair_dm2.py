@@ -218,6 +218,21 @@ def thermo_rows(log):
     return rows
 
 
+def test_restart_keeps_links_whatever_pair_styles_came_first(run_lmp, tmp_path):
+    """A restart written by a process that had created another pair style before dm2, read by
+    a fresh process: every link comes back (the history fix has a fixed ID)."""
+    rst = tmp_path / "s.restart"
+    deck = consistency_deck("on", "thermo_style custom step c_dm2[4]\nrun 50\n"
+                            f"write_restart {rst}\n")
+    deck = deck.replace("pair_style dm2", "pair_style lj/cut 1e-6\npair_style dm2", 1)
+    run1 = run_lmp(deck).check()
+    links = thermo_rows(run1.log)[-1][1]
+    deck2 = (f"read_restart {rst}\ncomm_modify vel yes\nneighbor 2.0e-7 bin\n"
+             "compute dm2 all pair dm2\nthermo_style custom step c_dm2[4]\nrun 0\n")
+    run2 = run_lmp(deck2).check()
+    assert links > 0 and thermo_rows(run2.log)[-1][1] == links
+
+
 def test_link_init_not_reapplied_after_restart(run_lmp, tmp_path):
     """After a restart, re-issuing pair_style dm2 ... link/init warns and relinks nothing."""
     rst = tmp_path / "s.restart"
