@@ -1,0 +1,124 @@
+"""The benchmark script of issue 8 (bench/run_bench.py) works, and its force check has teeth.
+
+Tiny runs only (a few hundred elements, 20 steps): these tests prove that the script runs every
+configuration, parses LAMMPS's timing breakdown and writes its JSON, and that the dm2 forces
+agree with the independent numpy computation of bench/forcecheck.py. No timing is asserted.
+"""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+BENCH_CONFIGS = {"dm2_paper", "dm2_full", "lj", "gran", "bpm"}
+
+
+@pytest.fixture(scope="module")
+def forcecheck(repo_root):
+    sys.path.insert(0, str(repo_root / "bench"))
+    import forcecheck as module
+    yield module
+    sys.path.remove(str(repo_root / "bench"))
+
+
+def run_bench(repo_root, env, tmp_path, *extra):
+    out = tmp_path / "results.json"
+    cmd = [sys.executable, str(repo_root / "bench" / "run_bench.py"), "--sizes", "300",
+           "--steps", "20", "--rounds", "1", "--out", str(out), "--workdir",
+           str(tmp_path / "work"), *extra]
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, f"{' '.join(cmd)}:\n{proc.stdout[-4000:]}\n{proc.stderr[-3000:]}"
+    return proc.stdout, json.loads(out.read_text())
+
+
+@pytest.mark.parametrize("model", ["paper", "full"])
+def test_force_check_agrees_to_round_off(dm2_env, forcecheck, model):
+    res = forcecheck.check_forces(model, env=dm2_env)
+    assert res["passed"], forcecheck.format_result(res)
+    assert res["max_rel"] < 1e-11
+    snaps = {s["label"]: s for s in res["snapshots"]}
+    assert snaps["setup"]["nlinks_lammps"] == snaps["setup"]["nlinked_numpy"] > 0
+    if model == "full":
+        # the displaced configuration exercises contacts, the tension cap and broken links
+        d = snaps["displaced"]
+        assert d["ncontact"] > 0 and d["ncapped"] > 0 and d["broken_lammps"] > 0
+        assert res["snapshots"][0]["max_rel_torque"] < 1e-11
+    else:
+        assert "after 20 steps" in snaps
+
+
+def test_force_check_two_ranks(dm2_env, forcecheck):
+    res = forcecheck.check_forces("paper", np_=2, steps=10, env=dm2_env)
+    assert res["passed"], forcecheck.format_result(res)
+
+
+def test_force_check_detects_a_wrong_force(dm2_env, forcecheck, monkeypatch):
+    """A damping coefficient wrong by 1e-8 in the reference makes the check fail."""
+    original = forcecheck.reference_forces
+
+    def wrong(atoms, box, periodic, c, links, **kw):
+        c = dict(c, cn=c["cn"] * (1.0 + 1e-8))
+        return original(atoms, box, periodic, c, links, **kw)
+
+    monkeypatch.setattr(forcecheck, "reference_forces", wrong)
+    res = forcecheck.check_forces("paper", steps=0, env=dm2_env)
+    assert not res["passed"] and res["max_rel"] > 1e-10
+
+
+def test_bench_tiny_lattice_every_configuration(repo_root, dm2_env, tmp_path):
+    text, res = run_bench(repo_root, dm2_env, tmp_path, "--geometries", "lattice")
+    assert "Headline ratios" in text and ("PASS" in text or "MISS" in text)
+    assert [c["model"] for c in res["force_check"]] == ["paper", "full"]
+    assert all(c["passed"] for c in res["force_check"])
+    runs = {(r["config"], r["np"]): r for r in res["runs"]}
+    assert set(runs) == {(c, 1) for c in BENCH_CONFIGS} | {("dm2_paper", 2), ("dm2_full", 2)}
+    for (cfg, np_), r in runs.items():
+        assert r["steps"] == 20 and r["nprocs"] == np_
+        assert 250 <= r["natoms"] <= 350
+        assert r["loop"] > 0.0 and r["sections"]["Pair"] >= 0.0
+        assert r["mem_rank_mb"][1] > 0.0 and r["max_rss_mb"] > 0.0
+        if cfg == "bpm":
+            assert r["sections"]["Bond"] > 0.0
+            assert r["thermo_last"]["c_tb"] == pytest.approx(6 * r["natoms"], rel=1e-9)
+        if cfg.startswith("dm2"):
+            # every element linked to its six neighbours, none broken at 20 m/s in 20 steps
+            assert r["thermo_last"]["c_dm2[4]"] == 3 * r["natoms"]
+            assert r["thermo_last"]["c_dm2[2]"] == 0
+    for s in res["summary"]:
+        assert s["pair_ns"] > 0.0 and s["step_ns"] >= s["pair_ns"]
+    (row,) = res["ratios"]
+    assert set(row["values"]) >= {"paper_pair_vs_lj", "paper_pair_vs_gran", "full_step_vs_gran",
+                                  "speedup_2ranks", "bytes_per_element"}
+
+
+def test_bench_polycrystal_path(repo_root, dm2_env, tmp_path, run_lmp):
+    """A specimen in write_data format (atom_style sphere, a lattice with a hole) is replicated,
+    made periodic and run with every configuration."""
+    made = run_lmp(f"""
+units si
+dimension 2
+boundary p s p
+atom_style sphere
+lattice custom 1e-6 a1 1 0 0 a2 0 1.7320508075688772 0 a3 0 0 1 basis 0 0 0 basis 0.5 0.5 0
+region box block 0 12 0 7 -0.5 0.5
+create_box 1 box
+create_atoms 1 box
+region hole cylinder z 6e-6 6e-6 2.5e-6 INF INF units box
+delete_atoms region hole
+set type 1 diameter 1e-6
+set type 1 mass 7.734e-9
+write_data {tmp_path / 'specimen.data'}
+""").check()
+    assert "write_data" in made.log
+    text, res = run_bench(repo_root, dm2_env, tmp_path, "--geometries", "poly", "--polycrystal",
+                          str(tmp_path / "specimen.data"), "--np2", "", "--no-check")
+    runs = {r["config"]: r for r in res["runs"]}
+    assert set(runs) == BENCH_CONFIGS
+    (n,) = {r["natoms"] for r in runs.values()}
+    elements = res["meta"]["polycrystal"]["elements"]
+    assert n % elements == 0 and n // elements >= 2     # replicated to ~300 elements
+    for r in runs.values():
+        assert r["loop"] > 0.0 and r["steps"] == 20
+    # no link across the periodic gap in y: dm2 links and BPM bonds agree
+    assert runs["dm2_paper"]["thermo_last"]["c_dm2[4]"] == runs["bpm"]["thermo_last"]["c_tb"] / 2
