@@ -110,3 +110,23 @@ def test_free_surface_history_same_on_two_ranks(repo_root, dm2_env, lmp, specime
     ma, mb = va.mean(axis=1), vb.mean(axis=1)
     assert np.max(np.abs(ma - mb)) < 0.01 * 89.0
     assert ma[-1] > ma[0] + 50.0, "the free surface did not rise in 20 ns"
+
+
+def test_analysis_of_an_impact_deck_run(repo_root, dm2_env, lmp, specimen):
+    """`dm2 analyze` end to end on a run written by the impact deck: it reads the deck's dump,
+    free-surface file and breaks, finds the front (U_s between 0.5 and 1.1 of the jump
+    conditions: the polycrystal is softer than the crystal) and a free-surface dispersion, and
+    writes report.md with the validation table."""
+    import subprocess
+    out = run_impact(repo_root, dm2_env, lmp, specimen, "analyzed", tend="15e-9",
+                     extra=["-var", "dump_ns", "0.5"])
+    dm2 = shutil.which("dm2", path=dm2_env["PATH"])
+    assert dm2, "no dm2 command in the venv"
+    proc = subprocess.run([dm2, "analyze", str(out), "--quiet", "--no-figures"], env=dm2_env,
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    metrics = json.loads((out / "analysis" / "metrics.json").read_text())
+    front = metrics["front"]
+    assert 0.5 < front["shock_speed"] / front["shock_speed_jump"] < 1.1, front
+    report = (out / "report.md").read_text()
+    assert "| R5 |" in report and "| R2 |" in report
