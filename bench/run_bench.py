@@ -587,6 +587,49 @@ def find_polycrystal(args, env, lmp, workdir, notes):
     return None
 
 
+def report(runs, checks, notes, stat, rounds_text):
+    summary = summarise(runs, stat)
+    rows = ratios(summary)
+    print(f"\nTimes per atom-step ({stat} over {rounds_text}); Pair = Pair + Bond for BPM; step = "
+          "Loop time. 'busy': CPUs used by other processes just before a run (max over rounds).")
+    print(fmt_table(summary))
+    print(f"\nHeadline ratios ({stat} over the rounds):" + fmt_ratios(rows, summary))
+    for c in checks:
+        print(f"force check {c['model']}: max relative difference {c['max_rel']:.2e} -> "
+              f"{'PASS' if c['passed'] else 'FAIL'}")
+    for n in notes:
+        print("note:", n)
+    marginal = {geo: {cfg: marginal_bytes(summary, geo, cfg)
+                      for cfg in sorted({s["config"] for s in summary})}
+                for geo in sorted({s["geometry"] for s in summary})}
+    return summary, rows, marginal
+
+
+def merge(args):
+    """--merge: one table from the runs of several results files."""
+    runs, checks, notes, metas = [], [], [], []
+    for f in args.merge:
+        res = json.loads(Path(f).read_text())
+        runs += res["runs"]
+        checks += res["force_check"]
+        notes += res["notes"]
+        metas.append(dict(file=f, **res["meta"]))
+    plugins = {(m.get("plugin") or {}).get("sha256") for m in metas}
+    if len(plugins) > 1:
+        notes.append(f"the merged files ran different plugins: {sorted(map(str, plugins))}")
+    for m in metas:
+        print(f"merged {m['file']}: {m['date']}, {m['command']}, plugin "
+              f"{(m.get('plugin') or {}).get('sha256')}, git {m['git']['head']}")
+    stat = metas[0].get("stat", "min")
+    summary, rows, marginal = report(runs, checks, sorted(set(notes)), stat, "the rounds of each")
+    out = Path(args.out)
+    out.write_text(json.dumps(dict(meta=dict(merged=metas, stat=stat), notes=sorted(set(notes)),
+                                   force_check=checks, runs=runs, summary=summary, ratios=rows,
+                                   marginal_bytes_per_element=marginal), indent=1, default=float))
+    print(f"bench: wrote {out}")
+    return 0
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(
         description="Benchmark pair dm2 against lj/cut, gran/hooke/history and BPM (issue 8).",
@@ -629,7 +672,12 @@ def main(argv=None):
     ap.add_argument("--wait-quiet", type=float, default=0.0,
                     help="before each run wait up to this many seconds for the other processes "
                     "to use < 0.2 CPUs")
+    ap.add_argument("--merge", nargs="+", metavar="JSON",
+                    help="no runs: print the table and ratios of the runs of these results files "
+                    "together (e.g. a 1e6 run made separately), write them to --out")
     args = ap.parse_args(argv)
+    if args.merge:
+        return merge(args)
 
     sizes = args.sizes or ([1e4, 1e5] if args.quick else [1e4, 1e5, 1e6])
     steps = args.steps or (200 if args.quick else 1000)
@@ -779,28 +827,13 @@ def main(argv=None):
                       f"step {run['loop'] / n_as * 1e9:7.1f} ns/atom-step, wall {wall:6.1f} s, "
                       f"others busy {busy:.2f} CPUs", flush=True)
 
-    summary = summarise(runs, args.stat)
-    rows = ratios(summary)
-    print(f"\nTimes per atom-step ({args.stat} over {rounds} round(s)); Pair = Pair + Bond for "
-          "BPM; step = Loop time. 'busy': CPUs used by other processes just before a run (max "
-          "over rounds).")
-    print(fmt_table(summary))
-    print(f"\nHeadline ratios ({args.stat} over the rounds):" + fmt_ratios(rows, summary))
-    for c in checks:
-        print(f"force check {c['model']}: max relative difference {c['max_rel']:.2e} -> "
-              f"{'PASS' if c['passed'] else 'FAIL'}")
-    for n in notes:
-        print("note:", n)
+    summary, rows, marginal = report(runs, checks, notes, args.stat, f"{rounds} round(s)")
     meta["loadavg_end"] = os.getloadavg()
     meta["wall_total_s"] = time.perf_counter() - t_start
     print(f"bench: total wall {meta['wall_total_s']:.0f} s, load average at the end "
           f"{' '.join(f'{v:.2f}' for v in meta['loadavg_end'])}")
     result = dict(meta=meta, notes=notes, force_check=checks, runs=runs, summary=summary,
-                  ratios=rows,
-                  marginal_bytes_per_element={
-                      geo: {cfg: marginal_bytes(summary, geo, cfg) for cfg in
-                            {s["config"] for s in summary}}
-                      for geo in sorted({s["geometry"] for s in summary})})
+                  ratios=rows, marginal_bytes_per_element=marginal)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1, default=float))
