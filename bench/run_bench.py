@@ -610,6 +610,8 @@ def merge(args):
     runs, checks, notes, metas = [], [], [], []
     for f in args.merge:
         res = json.loads(Path(f).read_text())
+        if not res.get("complete", True):
+            notes.append(f"{f} is from a benchmark cut short: {len(res['runs'])} runs")
         runs += res["runs"]
         checks += res["force_check"]
         notes += res["notes"]
@@ -799,6 +801,15 @@ def main(argv=None):
           flush=True)
 
     runs = []
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+
+    def save(complete, **more):
+        # after every run, so that a benchmark cut short leaves what it measured
+        out.write_text(json.dumps(dict(meta=meta, complete=complete, notes=notes,
+                                       force_check=checks, runs=runs, **more),
+                                  indent=1, default=float))
+
     for rnd in range(rounds):
         k = len(configs) and (rnd % len(configs))
         for geom in cases:
@@ -821,6 +832,7 @@ def main(argv=None):
                            loadavg=os.getloadavg()[0],
                            workdir=str(workdir / tag.replace("@", "_")), **log)
                 runs.append(run)
+                save(False)
                 n_as = run["natoms"] * run["steps"]
                 print(f"round {rnd + 1} {geom['kind']:7s} N {run['natoms']:8d} "
                       f"{label(cfg):21s} np {np_}: Pair {pair_time(run) / n_as * 1e9:7.1f}, "
@@ -832,11 +844,7 @@ def main(argv=None):
     meta["wall_total_s"] = time.perf_counter() - t_start
     print(f"bench: total wall {meta['wall_total_s']:.0f} s, load average at the end "
           f"{' '.join(f'{v:.2f}' for v in meta['loadavg_end'])}")
-    result = dict(meta=meta, notes=notes, force_check=checks, runs=runs, summary=summary,
-                  ratios=rows, marginal_bytes_per_element=marginal)
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=1, default=float))
+    save(True, summary=summary, ratios=rows, marginal_bytes_per_element=marginal)
     print(f"bench: wrote {out}")
     return 0 if all(c["passed"] for c in checks) else 1
 
