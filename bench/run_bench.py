@@ -674,6 +674,9 @@ def main(argv=None):
     ap.add_argument("--wait-quiet", type=float, default=0.0,
                     help="before each run wait up to this many seconds for the other processes "
                     "to use < 0.2 CPUs")
+    ap.add_argument("--resume", action="store_true",
+                    help="keep the runs already in --out (a benchmark cut short, same plugin) "
+                    "and do only the others")
     ap.add_argument("--merge", nargs="+", metavar="JSON",
                     help="no runs: print the table and ratios of the runs of these results files "
                     "together (e.g. a 1e6 run made separately), write them to --out")
@@ -803,6 +806,16 @@ def main(argv=None):
     runs = []
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
+    done = set()
+    if args.resume and out.is_file():
+        # a benchmark cut short: keep its runs (same plugin) and do the rest
+        old = json.loads(out.read_text())
+        if (old.get("meta", {}).get("plugin") or {}).get("sha256") == plugin["sha256"]:
+            runs = old["runs"]
+            done = {(r["round"], r["geometry"], r["natoms"], r["config"], r["np"]) for r in runs}
+            print(f"bench: resuming {out}: {len(runs)} runs done", flush=True)
+        else:
+            print(f"bench: {out} ran another plugin: not resumed", flush=True)
 
     def save(complete, **more):
         # after every run, so that a benchmark cut short leaves what it measured
@@ -816,6 +829,8 @@ def main(argv=None):
             mine = [r for r in runlist if r[0] is geom]
             mine = mine[k:] + mine[:k] if rnd else mine    # rotate the order each round
             for geom_, cfg, np_, nsteps in mine:
+                if (rnd + 1, geom["kind"], geom["natoms"], cfg, np_) in done:
+                    continue
                 busy = cpu_busy()
                 waited = 0.0
                 while args.wait_quiet > 0 and busy > 0.2 and waited < args.wait_quiet:
