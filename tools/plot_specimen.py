@@ -23,8 +23,9 @@ import numpy as np
 
 
 def read_data(path):
-    """(box, atoms) of a write_data file: box = dict(xlo, xhi, ylo, yhi); atoms = dict of arrays
-    id, x, y, diameter, mol (mol from the `props` section, 0 if there is none), sorted by id."""
+    """(box, atoms) of a write_data file: box = dict(xlo, xhi, ylo, yhi, zlo, zhi); atoms = dict
+    of arrays id, x, y, z, diameter, mol (mol from the `props` section, 0 if there is none),
+    sorted by id."""
     lines = Path(path).read_text().splitlines()
     box = {}
     natoms = None
@@ -39,6 +40,8 @@ def read_data(path):
             box["xlo"], box["xhi"] = float(words[0]), float(words[1])
         elif len(words) == 4 and words[2:] == ["ylo", "yhi"]:
             box["ylo"], box["yhi"] = float(words[0]), float(words[1])
+        elif len(words) == 4 and words[2:] == ["zlo", "zhi"]:
+            box["zlo"], box["zhi"] = float(words[0]), float(words[1])
         elif len(words) == 1 and natoms is not None and words[0][0].isalpha():
             rows = [lines[k].split() for k in range(i + 2, i + 2 + natoms)]
             sections[words[0]] = rows
@@ -50,7 +53,8 @@ def read_data(path):
     # Atoms # sphere: id type diameter density x y z [ix iy iz]
     order = np.argsort(a[:, 0])
     a = a[order]
-    atoms = {"id": a[:, 0].astype(int), "diameter": a[:, 2], "x": a[:, 4], "y": a[:, 5]}
+    atoms = {"id": a[:, 0].astype(int), "diameter": a[:, 2], "x": a[:, 4], "y": a[:, 5],
+             "z": a[:, 6]}
     if "props" in sections:
         p = np.array(sections["props"], dtype=float)
         p = p[np.argsort(p[:, 0])]
