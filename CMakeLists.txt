@@ -112,13 +112,18 @@ if(BUILD_OMP)
 endif()
 
 set(DM2_WARNINGS -Wall -Wextra)
+# The pair loop takes square roots of positive numbers only: no errno bookkeeping around each
+# (GCC and Clang otherwise branch to libm's sqrt to set errno for a negative argument)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set(DM2_OPT_FLAGS -fno-math-errno)
+endif()
 
 ########################################################################################
 # dm2law: the law of one pair, pure C++
 
 add_library(dm2law STATIC ${DM2_LAW_SOURCES})
 target_include_directories(dm2law PUBLIC ${DM2_SRC_DIR})
-target_compile_options(dm2law PRIVATE ${DM2_WARNINGS})
+target_compile_options(dm2law PRIVATE ${DM2_WARNINGS} ${DM2_OPT_FLAGS})
 set_target_properties(dm2law PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 ########################################################################################
@@ -129,7 +134,7 @@ list(REMOVE_ITEM DM2_PLUGIN_SOURCES ${DM2_LAW_SOURCES})
 add_library(dm2plugin MODULE ${DM2_PLUGIN_SOURCES})
 target_link_libraries(dm2plugin PRIVATE dm2law lammps_headers)
 target_compile_definitions(dm2plugin PRIVATE "DM2_LAMMPS_VERSION=\"${DM2_LAMMPS_VERSION}\"")
-target_compile_options(dm2plugin PRIVATE ${DM2_WARNINGS})
+target_compile_options(dm2plugin PRIVATE ${DM2_WARNINGS} ${DM2_OPT_FLAGS})
 set_target_properties(dm2plugin PROPERTIES PREFIX "" SUFFIX ".so")
 if(CMAKE_SYSTEM_NAME STREQUAL Darwin)
   set_target_properties(dm2plugin PROPERTIES LINK_FLAGS "-Wl,-undefined,dynamic_lookup")

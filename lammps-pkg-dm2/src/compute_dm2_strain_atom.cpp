@@ -27,6 +27,7 @@
 #include "force.h"
 #include "memory.h"
 #include "neigh_list.h"
+#include "fix_dm2_history.h"
 #include "pair_dm2.h"
 #include "update.h"
 

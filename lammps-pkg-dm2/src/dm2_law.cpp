@@ -53,6 +53,7 @@ const char *Coeffs::setup()
   if (rs > xpeak * r0)
     return "rs must not lie beyond the largest tensile force, r0 ((n+1)/(m+1))^(1/(n-m))";
   fys = -central_force(*this, rs);
+  rfast = (tmelt > 0.0 || rs > rmax) ? rmax : rs;
   return nullptr;
 }
 
@@ -118,7 +119,10 @@ static inline bool central_pair(const Coeffs &c, const PairState &s, double *his
   const double fdprev[3] = {hist[H_FDX], hist[H_FDY], hist[H_FDZ]};
   const double fdn = c.cn * vnn;
   const double fdamp[3] = {fdn * nv[0], fdn * nv[1], fdn * nv[2]};
-  out.ediss = 0.5 * s.dt * dot3(fdprev, vs) + 0.5 * s.dt * dot3(fdamp, vs);
+  // the previous damping force was central (through both centres): no torque, so its
+  // work is done on the relative translational velocity only
+  const double dv[3] = {s.vj[0] - s.vi[0], s.vj[1] - s.vi[1], s.vj[2] - s.vi[2]};
+  out.ediss = 0.5 * s.dt * dot3(fdprev, dv) + 0.5 * s.dt * fdn * vnn;
   const double fnorm = fdn - fc;
   for (int k = 0; k < 3; ++k) {
     out.f[k] = fnorm * nv[k];
@@ -179,7 +183,11 @@ void compute_pair_general(const Coeffs &c, const PairState &s, double *hist, Pai
   // step's force, the second with the next step's velocity (wprev). At the
   // start of a run the stored force carries weight 1/2 and v is the full-step
   // velocity, so that the first kick is also exact.
-  const double wprev = s.setup ? 0.0 : 0.5 * s.dt * dot3(fdprev, vs);
+  // A damping force with no tangential part (ct = 0) acts through both centres and
+  // exerts no torque: its work is done on the translational velocities alone.
+  double dv[3];
+  for (int k = 0; k < 3; ++k) dv[k] = s.vj[k] - s.vi[k];
+  const double wprev = s.setup ? 0.0 : 0.5 * s.dt * dot3(fdprev, c.ct > 0.0 ? vs : dv);
   const double dinc = s.setup ? 0.0 : s.dt;
 
   // Table I: an unlinked pair links only when r <= rmin

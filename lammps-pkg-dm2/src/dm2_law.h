@@ -33,6 +33,12 @@ enum HistorySlot {
   NHIST = 9
 };
 
+// The compact layout used when no coefficient set has tangential forces (kt = ct =
+// mu = 0, the paper's model): the tangential slots stay zero there, so only these
+// are stored, in this order. FULL_SLOT[k] is the full-layout slot of compact slot k.
+enum CentralSlot { C_LINK = 0, C_DPL = 1, C_FDX = 2, C_FDY = 3, C_FDZ = 4, NHIST_CENTRAL = 5 };
+constexpr int FULL_SLOT[NHIST_CENTRAL] = {H_LINK, H_DPL, H_FDX, H_FDY, H_FDZ};
+
 // what happened to the pair's link in this step
 enum Event { EV_NONE = 0, EV_LINK = 1, EV_BREAK_TENSION = 2, EV_BREAK_SHEAR = 3 };
 
@@ -60,6 +66,7 @@ struct Coeffs {
   double xpeak = 0.0;    // r/r0 of the largest tensile force
   double kn = 0.0;       // U''(r0) = alpha m n / r0^2
   bool m1n2 = false;     // integer-power fast path m = 1, n = 2
+  double rfast = 0.0;    // links up to here stay elastic: min(rmax, rs), rmax if tmelt > 0
   bool central_only = false;    // no tangential force (kt = ct = mu = 0): the paper's runs
 
   // compute the derived values; returns nullptr or a message naming the

@@ -5,7 +5,13 @@
 
 #include "fix_dm2_history.h"
 
+#include "atom.h"
 #include "comm.h"
+#include "dm2_law.h"
+#include "error.h"
+#include "my_page.h"
+
+#include <vector>
 
 using namespace LAMMPS_NS;
 
@@ -30,4 +36,102 @@ void FixDM2History::write_restart(FILE *fp)
     int size = 0;
     fwrite(&size, sizeof(int), 1, fp);
   }
+}
+
+/* ----------------------------------------------------------------------
+   per-atom data of a restart file, written with dnum_old values per pair:
+   an atom's record is [size, npartner, (tag, dnum_old values) x npartner].
+   Converted between the compact and the full layout of pair dm2 when the
+   two differ; the slots the present layout lacks (the tangential ones, zero
+   in a run without tangential forces) are left out.
+------------------------------------------------------------------------- */
+
+void FixDM2History::unpack_restart(int nlocal, int nth)
+{
+  double **extra = atom->extra;
+  int m = 0;
+  for (int i = 0; i < nth; i++) m += static_cast<int>(extra[nlocal][m]);
+  const int size = static_cast<int>(extra[nlocal][m]);
+  const int np = static_cast<int>(extra[nlocal][m + 1]);
+  const int dold = np > 0 ? (size - 2) / np - 1 : dnum;
+  if (dold == dnum) {
+    FixNeighHistory::unpack_restart(nlocal, nth);
+    return;
+  }
+  using namespace DM2;
+  if (!((dold == NHIST && dnum == NHIST_CENTRAL) || (dold == NHIST_CENTRAL && dnum == NHIST)))
+    error->one(FLERR, "Pair dm2 history in the restart file has {} values per pair; "
+                      "{} or {} expected", dold, (int) NHIST_CENTRAL, (int) NHIST);
+
+  if (ipage_atom == nullptr) allocate_pages();
+  m += 2;
+  npartner[nlocal] = np;
+  maxpartner = MAX(maxpartner, np);
+  partner[nlocal] = ipage_atom->get(np);
+  valuepartner[nlocal] = dpage_atom->get(dnum * np);
+  for (int n = 0; n < np; n++) {
+    partner[nlocal][n] = static_cast<tagint>(ubuf(extra[nlocal][m++]).i);
+    double *dst = &valuepartner[nlocal][dnum * n];
+    const double *src = &extra[nlocal][m];
+    for (int k = 0; k < dnum; k++) dst[k] = 0.0;
+    for (int k = 0; k < NHIST_CENTRAL; k++) {
+      if (dnum == NHIST) dst[FULL_SLOT[k]] = src[k];
+      else dst[k] = src[FULL_SLOT[k]];
+    }
+    m += dold;
+  }
+}
+
+/* ----------------------------------------------------------------------
+   more values per pair, between runs. After a run the history is packed in
+   the per-atom arrays (post_run); a fix made in this process that has not
+   run yet has no partners. The pages are made anew for the new size; the
+   per-neighbour arrays are rebuilt from the per-atom ones by the next
+   post_neighbor() (setup of the next run).
+------------------------------------------------------------------------- */
+
+void FixDM2History::widen(int nnew, const int *map, int nold)
+{
+  if (nnew <= dnum) return;
+  if (nold != dnum)
+    error->all(FLERR, "Pair dm2 history: cannot widen {} values per pair as if {}", dnum, nold);
+  if (!packed)
+    error->all(FLERR, "Pair dm2 history can only be widened between runs");
+
+  const int nlocal = atom->nlocal;
+  std::vector<int> np(nlocal);
+  std::vector<tagint> ids;
+  std::vector<double> vals;
+  for (int i = 0; i < nlocal; i++) {
+    np[i] = npartner[i];
+    for (int n = 0; n < np[i]; n++) {
+      ids.push_back(partner[i][n]);
+      for (int k = 0; k < dnum; k++) vals.push_back(valuepartner[i][dnum * n + k]);
+    }
+  }
+
+  dnum = nnew;
+  dnumbytes = dnum * sizeof(double);
+  delete[] zeroes;
+  zeroes = new double[dnum];
+  for (int k = 0; k < dnum; k++) zeroes[k] = 0.0;
+  pgsize = 0;    // makes allocate_pages() create the pages with the new size
+  allocate_pages();
+
+  size_t a = 0, b = 0;
+  maxpartner = 0;
+  for (int i = 0; i < nlocal; i++) {
+    npartner[i] = np[i];
+    maxpartner = MAX(maxpartner, np[i]);
+    partner[i] = ipage_atom->get(np[i]);
+    valuepartner[i] = dpage_atom->get(dnum * np[i]);
+    for (int n = 0; n < np[i]; n++) {
+      partner[i][n] = ids[a++];
+      double *dst = &valuepartner[i][dnum * n];
+      for (int k = 0; k < dnum; k++) dst[k] = 0.0;
+      for (int k = 0; k < nold; k++) dst[map[k]] = vals[b++];
+    }
+  }
+  // the per-neighbour arrays (firstvalue) were in the old pages: nothing reads them
+  // before the next neighbour list is built (setup of the next run) makes them anew
 }

@@ -69,6 +69,7 @@ PairDM2::PairDM2(LAMMPS *lmp) : Pair(lmp)
   // fixed (not numbered by pair instance): a restart read in another process must find
   // the history under the name it was written with, whatever pair styles came before
   fix_history = nullptr;
+  nhist = NHIST;
   if (modify->get_fix_by_id("NEIGH_HISTORY_DM2_DUMMY") ||
       modify->get_fix_by_id("NEIGH_HISTORY_DM2"))
     error->all(FLERR, "Pair style dm2 can be defined once: a second instance (e.g. two dm2 "
@@ -136,149 +137,34 @@ void PairDM2::compute(int eflag, int vflag)
   ev_init(eflag, vflag);
   grow_peratom();
 
-  double **x = atom->x;
-  double **v = atom->v;
-  double **f = atom->f;
-  double **omega = atom->omega;
-  double **torque = atom->torque;
-  double *radius = atom->radius;
-  double *temperature = atom->temperature_flag ? atom->temperature : nullptr;
-  tagint *tag = atom->tag;
-  tagint *mol = atom->molecule_flag ? atom->molecule : nullptr;
-  int *type = atom->type;
   const int nlocal = atom->nlocal;
   const int nall = nlocal + atom->nghost;
   const int newton_pair = force->newton_pair;
   const int nclear = newton_pair ? nall : nlocal;
-  const int doatom = peratom_flag;
-  if (doatom)
+  if (peratom_flag)
     for (int i = 0; i < nclear; i++) ediss_atom[i] = nlink_atom[i] = 0.0;
 
   // Eq. (1) on the steps a per-atom virial is tallied (a dump or compute asked)
   const int dostress = stress_flag && vflag_atom;
-  const int dim3 = domain->dimension == 3;
   if (dostress)
     for (int i = 0; i < nclear; i++)
       for (int k = 0; k < 9; ++k) sigma_atom[i][k] = 0.0;
 
-  // in setup (start of a run, positions unchanged) the stored history is
-  // used as it is, with no increment
-  PairState s;
-  s.dt = update->dt;
-  s.setup = update->setupflag;
-  s.need_energy = eflag_either;
-
-  const int inum = list->inum;
-  const int *ilist = list->ilist;
-  const int *numneigh = list->numneigh;
-  int **firstneigh = list->firstneigh;
-  int **firsttouch = fix_history->firstflag;
-  double **firsthist = fix_history->firstvalue;
-  const int linkinit = linkinit_pending;
-  const double rlinksq = rlink * rlink;
+  // the setup of a run (and the initial links) through the general law for every pair;
+  // the steps of a run through the loop with the inline common case
   double nlinks_now = 0.0;
-  PairResult out;
+  if (update->setupflag || linkinit_pending) nlinks_now = eval_general(dostress);
+  else if (nhist == NHIST_CENTRAL) nlinks_now = dispatch<NHIST_CENTRAL>(dostress);
+  else nlinks_now = dispatch<NHIST>(dostress);
 
-  for (int ii = 0; ii < inum; ii++) {
-    const int i = ilist[ii];
-    const int itype = type[i];
-    const int *jlist = firstneigh[i];
-    const int jnum = numneigh[i];
-    int *touch = firsttouch[i];
-    double *allhist = firsthist[i];
-
-    for (int jj = 0; jj < jnum; jj++) {
-      const int j = jlist[jj] & NEIGHMASK;
-      double *hist = &allhist[NHIST * jj];
-      s.del[0] = x[j][0] - x[i][0];
-      s.del[1] = x[j][1] - x[i][1];
-      s.del[2] = x[j][2] - x[i][2];
-      const double rsq = s.del[0] * s.del[0] + s.del[1] * s.del[1] + s.del[2] * s.del[2];
-
-      if (linkinit && !touch[jj] && rsq < rlinksq) hist[H_LINK] = 1.0;
-      // pairs that neither are linked nor touch cannot interact beyond r0
-      if (!touch[jj] && hist[H_LINK] == 0.0 && rsq > contactsq[itype][type[j]]) continue;
-
-      const int gb = (mol && mol[i] != mol[j]) ? 1 : 0;
-      const Coeffs &c = coeff_table[index(itype, type[j], gb)];
-      s.r = sqrt(rsq);
-      s.radi = radius[i];
-      s.radj = radius[j];
-      for (int k = 0; k < 3; ++k) {
-        s.vi[k] = v[i][k];
-        s.vj[k] = v[j][k];
-        s.wi[k] = omega[i][k];
-        s.wj[k] = omega[j][k];
-      }
-      s.temp = temperature ? 0.5 * (temperature[i] + temperature[j]) : 0.0;
-
-      compute_pair(c, s, hist, out);
-      touch[jj] = out.active;
-      if (!out.active && out.ediss == 0.0) continue;
-
-      const double factor = (newton_pair || j < nlocal) ? 1.0 : 0.5;
-      if (out.event) {
-        if (out.event == EV_LINK) {
-          nlink_cum += factor;
-        } else {
-          nbreak_cum += factor;
-          if (record_events_flag && (newton_pair || j < nlocal || tag[i] < tag[j])) {
-            BreakEvent e;
-            e.time = update->atime + (update->ntimestep - update->atimestep) * update->dt;
-            e.id1 = tag[i];
-            e.id2 = tag[j];
-            for (int k = 0; k < 3; ++k) e.x[k] = x[i][k] + 0.5 * s.del[k];
-            e.gb = gb;
-            e.kind = out.event;
-            event_list.push_back(e);
-          }
-        }
-      }
-      ediss_cum += factor * out.ediss;
-      if (out.linked) nlinks_now += factor;
-      if (doatom) {
-        ediss_atom[i] += 0.5 * out.ediss;
-        if (out.linked) nlink_atom[i] += 1.0;
-        if (newton_pair || j < nlocal) {
-          ediss_atom[j] += 0.5 * out.ediss;
-          if (out.linked) nlink_atom[j] += 1.0;
-        }
-      }
-      if (!out.active) continue;
-
-      f[i][0] += out.f[0];
-      f[i][1] += out.f[1];
-      f[i][2] += out.f[2];
-      if (newton_pair || j < nlocal) {
-        f[j][0] -= out.f[0];
-        f[j][1] -= out.f[1];
-        f[j][2] -= out.f[2];
-      }
-      if (out.has_torque) {
-        torque[i][0] += out.ti[0];
-        torque[i][1] += out.ti[1];
-        torque[i][2] += out.ti[2];
-        if (newton_pair || j < nlocal) {
-          torque[j][0] += out.tj[0];
-          torque[j][1] += out.tj[1];
-          torque[j][2] += out.tj[2];
-        }
-      }
-      if (evflag)
-        ev_tally_xyz(i, j, nlocal, newton_pair, out.epot, 0.0, out.f[0], out.f[1], out.f[2],
-                     -s.del[0], -s.del[1], -s.del[2]);
-      if (dostress) tally_stress(i, j, nlocal, newton_pair, dim3, s.del, out.f);
-    }
-  }
-
-  if (newton_pair && (doatom || dostress)) {
-    reverse_peratom = doatom;
+  if (newton_pair && (peratom_flag || dostress)) {
+    reverse_peratom = peratom_flag;
     reverse_stress = dostress;
     comm->reverse_comm(this);
     reverse_peratom = reverse_stress = 0;
   }
   if (dostress) stress_step = update->ntimestep;
-  if (linkinit) {
+  if (linkinit_pending) {
     linkinit_pending = 0;
     linkinit_done = 1;
   }
@@ -287,6 +173,324 @@ void PairDM2::compute(int eflag, int vflag)
   pvector[1] = nbreak_cum;
   pvector[2] = nlink_cum;
   pvector[3] = nlinks_now;
+}
+
+/* ----------------------------------------------------------------------
+   the pair loop. A pair of a coefficient set without tangential forces (the
+   paper's model) that stays inside its state (linked with rmin < r <= rmax,
+   no plastic stretch and below the yield force; or an unlinked contact with
+   rmin < r <= r0) is done inline here: central force and central damping, no
+   spin (a central force has no torque, and the central component of the
+   contact-point velocity does not depend on spin). Every other pair goes
+   through the general law (pair_general()). Both give the same results to
+   round-off (tests/cpp/test_dm2_fastpath.cpp, bench/forcecheck.py).
+   Returns the number of links now (half for pairs with a ghost, newton off).
+------------------------------------------------------------------------- */
+
+template <int HN> double PairDM2::dispatch(int dostress)
+{
+  const int extra = peratom_flag || dostress;
+  if (evflag) {
+    if (force->newton_pair) return extra ? eval<1, 1, HN, 1>(dostress) : eval<1, 1, HN, 0>(0);
+    return extra ? eval<1, 0, HN, 1>(dostress) : eval<1, 0, HN, 0>(0);
+  }
+  if (force->newton_pair) return extra ? eval<0, 1, HN, 1>(dostress) : eval<0, 1, HN, 0>(0);
+  return extra ? eval<0, 0, HN, 1>(dostress) : eval<0, 0, HN, 0>(0);
+}
+
+double PairDM2::eval_general(int dostress)
+{
+  double **x = atom->x;
+  const int *type = atom->type;
+  const tagint *mol = atom->molecule_flag ? atom->molecule : nullptr;
+  const int inum = list->inum;
+  const int *ilist = list->ilist;
+  const int *numneigh = list->numneigh;
+  int **firstneigh = list->firstneigh;
+  int **firsttouch = fix_history->firstflag;
+  double **firsthist = fix_history->firstvalue;
+  const int linkinit = linkinit_pending;
+  const double rlinksq = rlink * rlink;
+  double **f = atom->f;
+  double nlinks_now = 0.0, ediss_sum = 0.0;
+
+  for (int ii = 0; ii < inum; ii++) {
+    const int i = ilist[ii];
+    const int itype = type[i];
+    const int *jlist = firstneigh[i];
+    int *touch = firsttouch[i];
+    for (int jj = 0; jj < numneigh[i]; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      double *hist = &firsthist[i][nhist * jj];
+      const double dx = x[j][0] - x[i][0];
+      const double dy = x[j][1] - x[i][1];
+      const double dz = x[j][2] - x[i][2];
+      const double rsq = dx * dx + dy * dy + dz * dz;
+      if (linkinit && !touch[jj] && rsq < rlinksq) hist[H_LINK] = 1.0;
+      if (!touch[jj] && hist[H_LINK] == 0.0 && rsq > contactsq[itype][type[j]]) continue;
+      const int gb = (mol && mol[i] != mol[j]) ? 1 : 0;
+      const Coeffs &c = coeff_table[index(itype, type[j], gb)];
+      double fi[3];
+      if (pair_general(i, j, gb, c, rsq, dx, dy, dz, hist, touch[jj], fi, nlinks_now, ediss_sum,
+                       dostress)) {
+        f[i][0] += fi[0];
+        f[i][1] += fi[1];
+        f[i][2] += fi[2];
+      }
+    }
+  }
+  ediss_cum += ediss_sum;
+  return nlinks_now;
+}
+
+template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(int dostress)
+{
+  // history slots of the layout in use (HN = NHIST: full, NHIST_CENTRAL: compact)
+  constexpr int S_LINK = H_LINK;
+  constexpr int S_DPL = HN == NHIST ? (int) H_DPL : (int) C_DPL;
+  constexpr int S_FDX = HN == NHIST ? (int) H_FDX : (int) C_FDX;
+
+  double **x = atom->x;
+  double **v = atom->v;
+  double **f = atom->f;
+  const double *temperature = atom->temperature_flag ? atom->temperature : nullptr;
+  // molecule IDs only matter when grain-boundary coefficients differ from the interior's
+  const tagint *mol = (atom->molecule_flag && gb_used) ? atom->molecule : nullptr;
+  const int *type = atom->type;
+  const int nlocal = atom->nlocal;
+  const int doatom = EXTRA && peratom_flag;
+  const double dt = update->dt;
+  const double halfdt = 0.5 * dt;
+  const int eflag = eflag_either;
+
+  const int inum = list->inum;
+  const int *ilist = list->ilist;
+  const int *numneigh = list->numneigh;
+  int **firstneigh = list->firstneigh;
+  int **firsttouch = fix_history->firstflag;
+  double **firsthist = fix_history->firstvalue;
+  const Coeffs *table = coeff_table.data();
+  double nlinks_now = 0.0, ediss_sum = 0.0;
+
+  for (int ii = 0; ii < inum; ii++) {
+    const int i = ilist[ii];
+    const int itype = type[i];
+    const int *jlist = firstneigh[i];
+    const int jnum = numneigh[i];
+    int *touch = firsttouch[i];
+    double *allhist = firsthist[i];
+    const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
+    const double vxi = v[i][0], vyi = v[i][1], vzi = v[i][2];
+    const Coeffs *crow = table + 2 * itype * ntp1;
+    const double *csq = contactsq[itype];
+    const tagint moli = mol ? mol[i] : 0;
+    double fxi = 0.0, fyi = 0.0, fzi = 0.0;
+
+    for (int jj = 0; jj < jnum; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      double *hist = &allhist[HN * jj];
+      const double dx = x[j][0] - xi;
+      const double dy = x[j][1] - yi;
+      const double dz = x[j][2] - zi;
+      const double rsq = dx * dx + dy * dy + dz * dz;
+      const int jtype = type[j];
+
+      const double link = hist[S_LINK];
+      // pairs that neither are linked nor touch cannot interact beyond r0
+      if (!touch[jj] && link == 0.0 && rsq > csq[jtype]) continue;
+
+      const int gb = (mol && moli != mol[j]) ? 1 : 0;
+      const Coeffs &c = crow[2 * jtype + gb];
+
+      if (c.central_only) {
+        // the square root and the reciprocal of r^2 run side by side; 1/r = r / r^2
+        // needs no second division after the root
+        const double r = sqrt(rsq);
+        const double rsqinv = 1.0 / rsq;
+        const bool linked = link > 0.5;
+        // inside the state: rmin < r <= r0 unlinked; linked rmin < r <= rmax, no plastic
+        // stretch (zero for unlinked pairs), below the yield force: without a temperature
+        // dependence that is r <= rs (the tensile force grows up to rs <= xpeak r0)
+        const double rhi = linked ? c.rfast : c.r0;
+        if ((r > c.rmin) & (r <= rhi) & (hist[S_DPL] == 0.0)) {
+          const double rinv = r * rsqinv;
+          const double q = c.r0 * rinv;
+          const double fc = c.m1n2 ? c.fpre * q * q * (q - 1.0)
+                                   : c.fpre * (pow(q, c.n + 1.0) - pow(q, c.m + 1.0));
+          bool ok = true;
+          if (c.tmelt > 0.0 && linked && fc < 0.0)
+            ok = -fc <= yield_force(c, 0.5 * (temperature[i] + temperature[j]));
+          if (ok) {
+            const double dvx = v[j][0] - vxi;
+            const double dvy = v[j][1] - vyi;
+            const double dvz = v[j][2] - vzi;
+            const double vn = (dvx * dx + dvy * dy + dvz * dz) * rinv;
+            const double fdn = c.cn * vn;
+            const double fdr = fdn * rinv;
+            const double fdx = fdr * dx, fdy = fdr * dy, fdz = fdr * dz;
+            // damping work of the previous step's second half kick and this one's first
+            const double ed = halfdt *
+                (hist[S_FDX] * dvx + hist[S_FDX + 1] * dvy + hist[S_FDX + 2] * dvz + fdn * vn);
+            hist[S_FDX] = fdx;
+            hist[S_FDX + 1] = fdy;
+            hist[S_FDX + 2] = fdz;
+            if (!touch[jj]) touch[jj] = 1;
+
+            const double fr = (fdn - fc) * rinv;
+            const double fx = fr * dx, fy = fr * dy, fz = fr * dz;
+            fxi += fx;
+            fyi += fy;
+            fzi += fz;
+            const int jown = NEWTON_PAIR || j < nlocal;
+            if (jown) {
+              f[j][0] -= fx;
+              f[j][1] -= fy;
+              f[j][2] -= fz;
+            }
+            const double factor = jown ? 1.0 : 0.5;
+            ediss_sum += factor * ed;
+            if (linked) nlinks_now += factor;
+            if (doatom) {
+              ediss_atom[i] += 0.5 * ed;
+              if (linked) nlink_atom[i] += 1.0;
+              if (jown) {
+                ediss_atom[j] += 0.5 * ed;
+                if (linked) nlink_atom[j] += 1.0;
+              }
+            }
+            if (EVFLAG) {
+              double epot = 0.0;
+              if (eflag) epot = c.m1n2 ? c.alpha * (1.0 - q) * (1.0 - q) : central_energy(c, r);
+              ev_tally_xyz(i, j, nlocal, NEWTON_PAIR, epot, 0.0, fx, fy, fz, -dx, -dy, -dz);
+            }
+            if (EXTRA && dostress) {
+              const double del[3] = {dx, dy, dz}, fij[3] = {fx, fy, fz};
+              tally_stress(i, j, nlocal, NEWTON_PAIR, domain->dimension == 3, del, fij);
+            }
+            continue;
+          }
+        }
+      }
+
+      double fpair[3];
+      if (pair_general(i, j, gb, c, rsq, dx, dy, dz, hist, touch[jj], fpair, nlinks_now,
+                       ediss_sum, dostress)) {
+        fxi += fpair[0];
+        fyi += fpair[1];
+        fzi += fpair[2];
+      }
+    }
+    f[i][0] += fxi;
+    f[i][1] += fyi;
+    f[i][2] += fzi;
+  }
+  ediss_cum += ediss_sum;
+  return nlinks_now;
+}
+
+/* ----------------------------------------------------------------------
+   one pair through the general law (dm2_law.cpp): every state transition,
+   tangential forces, the setup of a run. Tallies everything but the force on
+   i, which it returns in fi (return value 1 if the pair exerts a force)
+------------------------------------------------------------------------- */
+
+int PairDM2::pair_general(int i, int j, int gb, const Coeffs &c, double rsq, double dx,
+                          double dy, double dz, double *hist, int &touch, double *fi,
+                          double &nlinks_now, double &ediss_sum, int dostress)
+{
+  double **x = atom->x;
+  double **v = atom->v;
+  double **omega = atom->omega;
+  const int nlocal = atom->nlocal;
+  const int newton_pair = force->newton_pair;
+
+  PairState s;
+  s.dt = update->dt;
+  s.setup = update->setupflag;
+  s.need_energy = eflag_either;
+  s.del[0] = dx;
+  s.del[1] = dy;
+  s.del[2] = dz;
+  s.r = sqrt(rsq);
+  s.radi = atom->radius[i];
+  s.radj = atom->radius[j];
+  for (int k = 0; k < 3; ++k) {
+    s.vi[k] = v[i][k];
+    s.vj[k] = v[j][k];
+    s.wi[k] = omega[i][k];
+    s.wj[k] = omega[j][k];
+  }
+  s.temp = atom->temperature_flag ? 0.5 * (atom->temperature[i] + atom->temperature[j]) : 0.0;
+
+  PairResult out;
+  if (nhist == NHIST) {
+    compute_pair_general(c, s, hist, out);
+  } else {
+    double full[NHIST] = {};
+    for (int k = 0; k < NHIST_CENTRAL; ++k) full[FULL_SLOT[k]] = hist[k];
+    compute_pair_general(c, s, full, out);
+    for (int k = 0; k < NHIST_CENTRAL; ++k) hist[k] = full[FULL_SLOT[k]];
+  }
+  touch = out.active;
+  if (!out.active && out.ediss == 0.0) return 0;
+
+  const int jown = newton_pair || j < nlocal;
+  const double factor = jown ? 1.0 : 0.5;
+  if (out.event) {
+    if (out.event == EV_LINK) {
+      nlink_cum += factor;
+    } else {
+      nbreak_cum += factor;
+      if (record_events_flag && (jown || atom->tag[i] < atom->tag[j])) {
+        BreakEvent e;
+        e.time = update->atime + (update->ntimestep - update->atimestep) * update->dt;
+        e.id1 = atom->tag[i];
+        e.id2 = atom->tag[j];
+        for (int k = 0; k < 3; ++k) e.x[k] = x[i][k] + 0.5 * s.del[k];
+        // a grain boundary by the molecule IDs, whether or not its coefficients differ
+        e.gb = (atom->molecule_flag && atom->molecule[i] != atom->molecule[j]) ? 1 : gb;
+        e.kind = out.event;
+        event_list.push_back(e);
+      }
+    }
+  }
+  ediss_sum += factor * out.ediss;
+  if (out.linked) nlinks_now += factor;
+  if (peratom_flag) {
+    ediss_atom[i] += 0.5 * out.ediss;
+    if (out.linked) nlink_atom[i] += 1.0;
+    if (jown) {
+      ediss_atom[j] += 0.5 * out.ediss;
+      if (out.linked) nlink_atom[j] += 1.0;
+    }
+  }
+  if (!out.active) return 0;
+
+  double **f = atom->f;
+  double **torque = atom->torque;
+  fi[0] = out.f[0];
+  fi[1] = out.f[1];
+  fi[2] = out.f[2];
+  if (jown) {
+    f[j][0] -= out.f[0];
+    f[j][1] -= out.f[1];
+    f[j][2] -= out.f[2];
+  }
+  if (out.has_torque) {
+    torque[i][0] += out.ti[0];
+    torque[i][1] += out.ti[1];
+    torque[i][2] += out.ti[2];
+    if (jown) {
+      torque[j][0] += out.tj[0];
+      torque[j][1] += out.tj[1];
+      torque[j][2] += out.tj[2];
+    }
+  }
+  if (evflag)
+    ev_tally_xyz(i, j, nlocal, newton_pair, out.epot, 0.0, out.f[0], out.f[1], out.f[2],
+                 -s.del[0], -s.del[1], -s.del[2]);
+  if (dostress) tally_stress(i, j, nlocal, newton_pair, domain->dimension == 3, s.del, out.f);
+  return 1;
 }
 
 /* ----------------------------------------------------------------------
@@ -450,16 +654,32 @@ void PairDM2::init_style()
   // a plain half list out to the cutoff; every pair in it may keep history
   neighbor->add_request(this, NeighConst::REQ_DEFAULT);
 
+  // the per-pair history: the compact layout while no coefficient set has tangential
+  // forces, else the full one. A history made compact (an earlier run in this process)
+  // is widened in place when tangential forces are switched on; a restart written with
+  // the other layout is converted as it is read (FixDM2History)
+  int need = NHIST_CENTRAL;
+  for (int i = 1; i <= atom->ntypes; i++)
+    for (int j = i; j <= atom->ntypes; j++)
+      if (setflag[i][j])
+        for (int gb = 0; gb < 2; gb++)
+          if (!coeff_table[index(i, j, gb)].central_only) need = NHIST;
   if (fix_history == nullptr) {
-    auto cmd = fmt::format("NEIGH_HISTORY_DM2 all DM2_NEIGH_HISTORY {}", (int) NHIST);
-    fix_history = dynamic_cast<FixNeighHistory *>(
+    nhist = need;
+    auto cmd = fmt::format("NEIGH_HISTORY_DM2 all DM2_NEIGH_HISTORY {}", nhist);
+    fix_history = dynamic_cast<FixDM2History *>(
         modify->replace_fix("NEIGH_HISTORY_DM2_DUMMY", cmd, 1));
     fix_history->pair = this;
     fix_history->use_bit_flag = 0;
   } else {
-    fix_history = dynamic_cast<FixNeighHistory *>(modify->get_fix_by_id("NEIGH_HISTORY_DM2"));
+    fix_history = dynamic_cast<FixDM2History *>(modify->get_fix_by_id("NEIGH_HISTORY_DM2"));
     if (!fix_history) error->all(FLERR, "Could not find pair dm2 fix neigh history ID");
     fix_history->use_bit_flag = 0;
+    nhist = fix_history->get_dnum();
+    if (need > nhist) {
+      fix_history->widen(NHIST, FULL_SLOT, NHIST_CENTRAL);
+      nhist = NHIST;
+    }
   }
 
   check_timestep();
@@ -612,6 +832,14 @@ void PairDM2::read_restart_settings(FILE *fp)
 
 void PairDM2::transfer_history(double *source, double *target, int, int)
 {
+  if (nhist == NHIST_CENTRAL) {
+    target[C_LINK] = source[C_LINK];
+    target[C_DPL] = source[C_DPL];
+    target[C_FDX] = -source[C_FDX];
+    target[C_FDY] = -source[C_FDY];
+    target[C_FDZ] = -source[C_FDZ];
+    return;
+  }
   target[H_LINK] = source[H_LINK];
   target[H_DTX] = -source[H_DTX];
   target[H_DTY] = -source[H_DTY];
@@ -634,7 +862,7 @@ double PairDM2::single(int i, int j, int itype, int jtype, double rsq, double, d
 {
   fforce = 0.0;
   svector[0] = 0.0;
-  double hist[NHIST] = {};
+  double hist[NHIST] = {}, stored[NHIST] = {};
 
   // find the stored history of the pair in the half list (either direction)
   bool found = false;
@@ -642,18 +870,22 @@ double PairDM2::single(int i, int j, int itype, int jtype, double rsq, double, d
     const int *jlist = list->firstneigh[i];
     for (int jj = 0; jj < list->numneigh[i] && !found; jj++)
       if ((jlist[jj] & NEIGHMASK) == j) {
-        for (int k = 0; k < NHIST; ++k) hist[k] = fix_history->firstvalue[i][NHIST * jj + k];
+        for (int k = 0; k < nhist; ++k) stored[k] = fix_history->firstvalue[i][nhist * jj + k];
         found = true;
       }
     if (!found && j < atom->nlocal) {
       jlist = list->firstneigh[j];
       for (int jj = 0; jj < list->numneigh[j] && !found; jj++)
         if ((jlist[jj] & NEIGHMASK) == i) {
-          transfer_history(&fix_history->firstvalue[j][NHIST * jj], hist, jtype, itype);
+          transfer_history(&fix_history->firstvalue[j][nhist * jj], stored, jtype, itype);
           found = true;
         }
     }
   }
+  if (nhist == NHIST)
+    for (int k = 0; k < NHIST; ++k) hist[k] = stored[k];
+  else
+    for (int k = 0; k < NHIST_CENTRAL; ++k) hist[FULL_SLOT[k]] = stored[k];
 
   double **x = atom->x;
   PairState s;

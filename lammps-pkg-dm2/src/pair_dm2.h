@@ -70,7 +70,8 @@ class PairDM2 : public Pair {
     return coeff_table[index(itype, jtype, gb)];
   }
   double dissipated_total() const { return ediss_cum; }
-  class FixNeighHistory *history_fix() const { return fix_history; }
+  class FixDM2History *history_fix() const { return fix_history; }
+  int history_size() const { return nhist; }
 
  protected:
   double cut_global;
@@ -85,7 +86,8 @@ class PairDM2 : public Pair {
   int index(int i, int j, int gb) const { return 2 * (i * ntp1 + j) + gb; }
 
   class FixDummy *fix_dummy;
-  class FixNeighHistory *fix_history;
+  class FixDM2History *fix_history;
+  int nhist;    // history values per pair: DM2::NHIST or DM2::NHIST_CENTRAL
 
   int nmax;
   double ediss_cum;               // cumulative dissipated energy of this rank's pairs
@@ -101,6 +103,12 @@ class PairDM2 : public Pair {
   void grow_peratom();
   void check_timestep();
   void tally_stress(int, int, int, int, int, const double *, const double *);
+  template <int HN> double dispatch(int dostress);
+  template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double eval(int dostress);
+  double eval_general(int dostress);
+  int pair_general(int i, int j, int gb, const DM2::Coeffs &c, double rsq, double dx, double dy,
+                   double dz, double *hist, int &touch, double *fi, double &nlinks_now,
+                   double &ediss_sum, int dostress);
 };
 
 }    // namespace LAMMPS_NS
