@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis.base import AnalysisCollection
+from .analysis.base import run_frames
 from .analysis.distributions import GrainVelocityDistributions
 from .analysis.ejecta import Ejecta, compression_breaks
 from .analysis.freesurface import FreeSurfaceVelocity, from_grain_histories
@@ -39,8 +39,9 @@ class Analysis:
 
 
 def build_analyses(run, names=ANALYSES, breaks=None, **options):
-    """The analysis objects for ``run`` (not yet run), by name."""
-    u, p, ref = run.universe, run.params, run.reference
+    """The analysis objects for ``run`` (not yet run), by name, over the dump read into
+    memory (:attr:`RunDir.frames`)."""
+    u, p, ref = run.frames, run.params, run.reference
     makers = {
         "front": lambda: ShockFront(u, p, ref, **options.get("front", {})),
         "stress": lambda: ShockStress(u, p, ref, **options.get("stress", {})),
@@ -68,7 +69,7 @@ def analyze_run(path, names=ANALYSES, verbose=False, **options):
         notes.append(f"{run.path / 'breaks.dump'} is missing: no break statistics (R11-R12)")
     names = list(names)
     analyses = build_analyses(run, names, breaks=breaks, **options)
-    AnalysisCollection(*analyses.values()).run(verbose=verbose)
+    run_frames(list(analyses.values()), run.frames, run.params, verbose=verbose)
     surface = None
     if run.has_fs_grains:
         surface = from_grain_histories(run.fs_grains(), run.params)

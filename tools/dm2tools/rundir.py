@@ -271,6 +271,128 @@ def open_dump(path, dt=1e-11, columns=EXTRA_COLUMNS):
                             additional_columns=extra, convert_units=False, dt=dt * 1e12)
 
 
+#: the extra columns the analyses read from every frame (the others are left in the file by
+#: the fast reader, :class:`FrameStore`): grains, and the pressure of Eq. 1 (press, else
+#: -(sxx + syy)/2) and -syy
+ANALYSIS_COLUMNS = ("mol", "press", "sxx", "syy")
+
+_TIMESTEP = b"ITEM: TIMESTEP"
+
+
+def _dump_chunks(path, size=1 << 24):
+    """The dump's text in blocks of whole frames (bytes, each starting at ``ITEM: TIMESTEP``)."""
+    opener = gzip.open if str(path).endswith(".gz") else open
+    with opener(path, "rb") as f:
+        tail = b""
+        while True:
+            block = f.read(size)
+            if not block:
+                break
+            data = tail + block
+            cut = data.rfind(_TIMESTEP)
+            if cut <= 0:
+                tail = data
+                continue
+            yield data[:cut]
+            tail = data[cut:]
+        if tail:
+            yield tail
+
+
+def iter_dump_frames(path):
+    """Each frame of a LAMMPS custom dump as (step, bounds (3, 2) float64, column names,
+    table (n, ncol) float64), in file order: one sequential pass, numpy's text parser."""
+    for chunk in _dump_chunks(path):
+        start = chunk.find(_TIMESTEP)
+        while start >= 0:
+            nxt = chunk.find(_TIMESTEP, start + 1)
+            frame = chunk[start: nxt if nxt >= 0 else len(chunk)]
+            start = nxt
+            lines = frame.split(b"\n", 9)
+            if len(lines) < 10 or not lines[8].startswith(b"ITEM: ATOMS"):
+                raise ValueError(f"{path}: a frame is not a LAMMPS custom dump frame "
+                                 f"(header {lines[:9]!r})")
+            step = int(lines[1])
+            n = int(lines[3])
+            bounds = np.array([[float(w) for w in lines[k].split()[:2]] for k in (5, 6, 7)])
+            names = lines[8].decode().split()[2:]
+            table = np.fromstring(lines[9], dtype=np.float64, sep=" ")
+            if table.size != n * len(names):
+                raise ValueError(f"{path}: the frame of step {step} has {table.size} values, "
+                                 f"not {n} x {len(names)} (a truncated dump?)")
+            yield step, bounds, names, table.reshape(n, len(names))
+
+
+class FrameStore:
+    """All frames of a dump, read in one pass and kept in memory for the analyses and figures.
+
+    The same numbers as MDAnalysis's reader through :meth:`Frame.from_ts` (positions and
+    velocities float32 as it stores them, positions relative to the box's lower corner;
+    elements in id order), for a fraction of the time: numpy parses each frame's text at
+    once, the file is decompressed once, and any frame is at hand afterwards (no seek in the
+    gzipped text). Only ``id x y vx vy`` and the extra ``columns`` present (default
+    :data:`ANALYSIS_COLUMNS`) are kept: ~16 bytes per element and frame plus 8 per column.
+
+    ``len(store)``, ``store.steps``, ``store.ids``, ``store.frame(i, params)`` (a
+    :class:`Frame`), ``store.reference(params)``.
+    """
+
+    def __init__(self, path, columns=ANALYSIS_COLUMNS):
+        self.path = Path(path)
+        self.steps, self.origins, self.lengths = [], [], []
+        self.pos, self.vel = [], []
+        self.data = []
+        self.ids = None
+        for step, bounds, names, table in iter_dump_frames(self.path):
+            col = {c: i for i, c in enumerate(names)}
+            missing = [c for c in REQUIRED_COLUMNS if c not in col]
+            if missing:
+                raise ValueError(f"{self.path} lacks the column(s) {' '.join(missing)} (has: "
+                                 f"{' '.join(names)}); the analyses need "
+                                 f"{' '.join(REQUIRED_COLUMNS)}")
+            ids = table[:, col["id"]].astype(np.int64)
+            order = np.argsort(ids)
+            if self.ids is None:
+                self.ids = ids[order]
+            elif len(ids) != len(self.ids):
+                raise ValueError(f"{self.path}: the number of elements changes at step {step}")
+            lo = bounds[:, 0]
+            # as MDAnalysis: float32 coordinates, shifted to the box origin in float64 and
+            # stored as float32 again; float32 velocities; box lengths float32
+            table = table[order]
+            xyz = table[:, [col["x"], col["y"], col["z"]]].astype(np.float32)
+            xyz -= lo[None, :]
+            self.pos.append(xyz[:, :2].copy())
+            self.vel.append(table[:, [col["vx"], col["vy"]]].astype(np.float32))
+            self.data.append({c: table[:, col[c]].copy() for c in columns if c in col})
+            self.steps.append(step)
+            self.origins.append(lo)
+            self.lengths.append(np.array(bounds[:, 1] - bounds[:, 0], dtype=np.float32))
+        if not self.steps:
+            raise ValueError(f"{self.path} has no frame")
+        self.steps = np.array(self.steps, dtype=np.int64)
+
+    def __len__(self):
+        return len(self.steps)
+
+    def frame(self, i, params):
+        """Frame ``i`` as :meth:`Frame.from_ts` makes it from MDAnalysis's timestep."""
+        origin = self.origins[i]
+        pos = self.pos[i].astype(np.float64) + origin[:2]
+        vel = self.vel[i].astype(np.float64)
+        u = vel.copy()
+        u[:, 1] += params.v
+        step = int(self.steps[i])
+        lengths = self.lengths[i][:2].astype(np.float64)
+        box = (origin[0], origin[0] + lengths[0], origin[1], origin[1] + lengths[1])
+        return Frame(step, step * params.dt - params.impact_time, pos, vel, u, box,
+                     dict(self.data[i]))
+
+    def reference(self, params, **kwargs):
+        """The :class:`Reference` of the first frame (as :func:`reference_state`)."""
+        return Reference.from_frame(self.frame(0, params), params, self.ids, **kwargs)
+
+
 @dataclass
 class Frame:
     """The arrays of one dump frame for the analyses, float64, absolute coordinates.
@@ -544,7 +666,20 @@ class RunDir:
         return open_dump(self.dump_path, dt=self.params.dt)
 
     @cached_property
+    def frames(self):
+        """All frames of the dump in memory (:class:`FrameStore`, read once on first use);
+        what :func:`dm2tools.pipeline.analyze_run` and the figures use."""
+        return FrameStore(self.dump_path)
+
+    @property
+    def has_frames(self):
+        """The dump has been read into :attr:`frames`."""
+        return "frames" in self.__dict__
+
+    @cached_property
     def reference(self):
+        if self.has_frames:
+            return self.frames.reference(self.params)
         return reference_state(self.universe, self.params)
 
     @property
@@ -562,13 +697,16 @@ class RunDir:
         return read_breaks(self.path / BREAKS_NAME)
 
     def frame(self, index):
-        """The :class:`Frame` of dump frame ``index``."""
+        """The :class:`Frame` of dump frame ``index`` (from :attr:`frames` once the dump has
+        been read into memory: then ``data`` holds :data:`ANALYSIS_COLUMNS` only)."""
+        if self.has_frames:
+            return self.frames.frame(index, self.params)
         ts = self.universe.trajectory[index]
         return Frame.from_ts(ts, self.params)
 
     def frame_at(self, time):
         """Index of the dump frame nearest to ``time`` (s after impact)."""
-        steps = frame_steps(self.universe)
+        steps = self.frames.steps if self.has_frames else frame_steps(self.universe)
         times = steps * self.params.dt - self.params.impact_time
         return int(np.argmin(np.abs(times - time)))
 

@@ -16,7 +16,7 @@ over the dump (reading a frame costs more than analysing it).
 import numpy as np
 from MDAnalysis.analysis.base import AnalysisBase
 
-from ..rundir import Frame, reference_state
+from ..rundir import Frame, FrameStore, reference_state
 
 
 class Dm2Analysis(AnalysisBase):
@@ -35,16 +35,36 @@ class Dm2Analysis(AnalysisBase):
     """
 
     def __init__(self, atoms, params, reference=None, verbose=False):
-        universe = atoms.universe
-        super().__init__(universe.trajectory, verbose=verbose)
-        self.universe = universe
+        if isinstance(atoms, FrameStore):
+            # the dump already in memory: run() goes over its frames (see run_frames)
+            super().__init__(None, verbose=verbose)
+            self.universe = None
+            self.store = atoms
+            self.reference = reference if reference is not None else atoms.reference(params)
+        else:
+            universe = atoms.universe
+            super().__init__(universe.trajectory, verbose=verbose)
+            self.universe = universe
+            self.store = None
+            self.reference = reference if reference is not None else reference_state(universe,
+                                                                                      params)
         self.params = params
-        self.reference = reference if reference is not None else reference_state(universe,
-                                                                                  params)
         self._frame_cache = None
+        self._store_frame = None
+
+    def run(self, *args, verbose=None, **kwargs):
+        """MDAnalysis's ``run`` over the trajectory, or :func:`run_frames` over the
+        :class:`FrameStore` the analysis was made with (all frames)."""
+        if self.store is not None:
+            run_frames([self], self.store, self.params,
+                       verbose=self._verbose if verbose is None else verbose)
+            return self
+        return super().run(*args, verbose=verbose, **kwargs)
 
     def frame(self):
         """The current frame as a :class:`Frame` (float64, absolute coordinates)."""
+        if self._store_frame is not None:
+            return self._store_frame
         ts = self._ts
         key = (ts.frame, id(ts))
         if self._frame_cache is None or self._frame_cache[0] != key:
@@ -100,3 +120,37 @@ class AnalysisCollection(AnalysisBase):
     def _conclude(self):
         for a in self.analyses:
             a._conclude()
+
+
+def run_frames(analyses, store, params, verbose=False):
+    """Run :class:`Dm2Analysis` objects over every frame of a :class:`FrameStore` in one pass.
+
+    The same calls as MDAnalysis's ``run`` (and :class:`AnalysisCollection`): each analysis's
+    ``_prepare``, ``_single_frame`` per frame with ``_frame_index`` set and ``frame()`` giving
+    that frame (each frame built once for all the analyses), then ``_conclude``.
+    """
+    n = len(store)
+    times = store.steps * params.dt * 1e12             # ps, as MDAnalysis's ts.time
+    for a in analyses:
+        a.n_frames = n
+        a.frames = np.arange(n)
+        a.times = times.astype(np.float64)
+        a.start, a.stop, a.step = 0, n, 1
+        a._prepare()
+    frames = range(n)
+    if verbose:
+        from tqdm.auto import tqdm
+        frames = tqdm(frames, total=n)
+    try:
+        for i in frames:
+            fr = store.frame(i, params)
+            for a in analyses:
+                a._frame_index = i
+                a._store_frame = fr
+                a._single_frame()
+    finally:
+        for a in analyses:
+            a._store_frame = None
+    for a in analyses:
+        a._conclude()
+    return analyses

@@ -43,10 +43,14 @@ Method:
    consecutive frames has the lifetime n x frame interval (within one frame interval).
 """
 
+import multiprocessing
+import os
 import warnings
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
-from scipy import ndimage, optimize
+from scipy import ndimage
+from scipy.optimize import _minpack
 from scipy.optimize import linear_sum_assignment
 
 from .base import Dm2Analysis
@@ -125,10 +129,11 @@ def _padded(a, R, fill):
     return np.concatenate([pad, b, pad], axis=0)
 
 
-def gamma_fields(field, radius):
+def gamma_fields(field, radius, gamma1=True):
     """Graftieaux's Gamma_1 and Gamma_2 of a :class:`GridField` over disks of ``radius``.
 
-    Returns (gamma1, gamma2), (ny, nx), NaN where fewer than 70 % of a disk's points are valid.
+    Returns (gamma1, gamma2), (ny, nx), NaN where fewer than 70 % of a disk's points are valid
+    (gamma1 is None with ``gamma1=False``: the vortex search needs Gamma_2 only).
     Vectorised over the grid; the loop is over the disk's offsets only.
     """
     R = max(1, int(round(radius / field.h)))
@@ -158,13 +163,14 @@ def gamma_fields(field, radius):
     for di, dj in offsets:
         us, vs, ms = view(U, di, dj), view(V, di, dj), view(M, di, dj)
         inv = 1.0 / np.hypot(dj, di)
-        g1 += ms * (dj * vs - di * us) * inv / np.maximum(np.hypot(us, vs), tiny)
+        if gamma1:
+            g1 += ms * (dj * vs - di * us) * inv / np.maximum(np.hypot(us, vs), tiny)
         wu, wv = us - um, vs - vm
         g2 += ms * (dj * wv - di * wu) * inv / np.maximum(np.hypot(wu, wv), tiny)
         cnt += ms
     good = valid & (cnt >= 0.7 * len(offsets))
     with np.errstate(invalid="ignore", divide="ignore"):
-        g1 = np.where(good, g1 / cnt, np.nan)
+        g1 = np.where(good, g1 / cnt, np.nan) if gamma1 else None
         g2 = np.where(good, g2 / cnt, np.nan)
     return g1, g2
 
@@ -253,6 +259,113 @@ def _lamb_oseen_jacobian(dx, dy, p, rc0):
     return J
 
 
+def _background(p, dx, dy):
+    """The fit's background flow: uniform + symmetric gradient (strain and dilatation, no
+    rotation: that is the vortex's)."""
+    return p[4] + p[6] * dx + p[7] * dy, p[5] + p[7] * dx + p[8] * dy
+
+
+#: evaluations of the residual after which a vortex fit gives up (counts as not fitted).
+#: On the default 89 m/s run every fit that gave a vortex needed at most 56 (median 18) of
+#: scipy's default 900; fits that run on are fits that do not converge to a vortex (none
+#: of those between 200 and 900 evaluations gave one; the 1.3 % that reached 900 took a third
+#: of the fitting time).
+MAX_NFEV = 200
+
+#: MINPACK's lmder exit codes that scipy.optimize.least_squares calls a success
+_LMDER_SUCCESS = (1, 2, 3, 4)
+
+
+class _LambOseenFit:
+    """The least-squares problem of :func:`measure_vortex`: residual and Jacobian of a
+    Lamb-Oseen vortex in a uniform + strain background, for MINPACK's Levenberg-Marquardt.
+
+    Parameters p = (cx, cy, Gamma, log(r_c/rc0), u0, v0, a, b, c), see
+    :func:`_lamb_oseen_jacobian`. The residual is [u_model - u, v_model - v]. The vortex terms
+    of one (cx, cy, Gamma, r_c) are computed once for the residual and the Jacobian at that
+    point (MINPACK asks for the Jacobian where it last evaluated the residual), with the same
+    floating-point expressions as :func:`lamb_oseen` and :func:`_lamb_oseen_jacobian`, so the
+    numbers are those of ``scipy.optimize.least_squares(method="lm")`` with those functions,
+    which :meth:`fit` reproduces (same MINPACK routine, tolerances, evaluation limit and
+    scaling) without its per-evaluation bookkeeping.
+    """
+
+    def __init__(self, dx, dy, u, v, rc0):
+        self.dx, self.dy, self.u, self.v, self.rc0 = dx, dy, u, v, rc0
+        self.n = n = len(dx)
+        # the constant columns of the Jacobian (background), as _lamb_oseen_jacobian fills them
+        J = np.zeros((2 * n, 9))
+        J[:n, 4] = 1.0
+        J[n:, 5] = 1.0
+        J[:n, 6] = dx
+        J[:n, 7] = dy
+        J[n:, 7] = dx
+        J[n:, 8] = dy
+        self._J0 = J
+        self._key = None
+
+    def _terms(self, p):
+        key = (p[0], p[1], p[3])
+        if key != self._key:
+            cx, cy, s = p[0], p[1], p[3]
+            rc = self.rc0 * np.exp(s)
+            X, Y = self.dx - cx, self.dy - cy
+            r2 = X * X + Y * Y
+            rcc = rc * rc
+            x = r2 / rcc
+            self._t = (rc, rcc, X, Y, r2, x, np.expm1(-x))
+            self._key = key
+        return self._t
+
+    def residual(self, p):
+        rc, rcc, X, Y, r2, x, em1 = self._terms(p)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            f = np.where(r2 > 0, p[2] / (2 * np.pi * r2) * (-em1), 0.0)
+        bu, bv = _background(p, self.dx, self.dy)
+        return np.concatenate([-f * Y + bu - self.u, f * X + bv - self.v])
+
+    def jacobian(self, p):
+        rc, rcc, X, Y, r2, x, em1 = self._terms(p)
+        gam = p[2]
+        n = self.n
+        E = np.exp(-x)
+        small = x < 1e-4
+        xs = np.where(small, 1.0, x)
+        k = gam / (2 * np.pi * rc * rc)
+        kr = k / rcc
+        # as _lamb_oseen_jacobian (em1 = expm1(-xs) wherever the branch is used)
+        f = np.where(small, k * (1 - 0.5 * x), k * (-em1) / xs)
+        fp = np.where(small, kr * (-0.5 + x / 3.0), kr * (E / xs + em1 / (xs * xs)))
+        dfds = -gam * E / (np.pi * rc * rc)
+        J = self._J0.copy()
+        XYfp = 2 * X * Y * fp
+        J[:n, 0] = XYfp
+        J[:n, 1] = 2 * Y * Y * fp + f
+        J[n:, 0] = -2 * X * X * fp - f
+        J[n:, 1] = -XYfp
+        J[:n, 2] = -Y * f / gam if gam else 0.0
+        J[n:, 2] = X * f / gam if gam else 0.0
+        J[:n, 3] = -Y * dfds
+        J[n:, 3] = X * dfds
+        return J
+
+    def fit(self, p0, x_scale, ftol=1e-8, xtol=1e-8, gtol=1e-8, max_nfev=None):
+        """MINPACK lmder from ``p0`` as ``least_squares(method="lm", x_scale=x_scale,
+        max_nfev=max_nfev)`` (default 100 x 9 evaluations, as least_squares).
+
+        Returns (p, residual at p, success); ValueError if the residual at p0 is not finite.
+        """
+        x0 = np.asarray(p0, dtype=np.float64)
+        if not np.all(np.isfinite(self.residual(x0))):
+            raise ValueError("Residuals are not finite in the initial point.")
+        diag = 1 / np.asarray(x_scale, dtype=np.float64)
+        x, info, status = _minpack._lmder(self.residual, self.jacobian, x0.copy(), (), True,
+                                           False, ftol, xtol, gtol,
+                                           max_nfev or 100 * len(x0), 100.0,
+                                           diag)
+        return x, info["fvec"], status in _LMDER_SUCCESS
+
+
 def azimuthal_profile(dx, dy, u, v, dr, rmax):
     """Mean circumferential velocity in rings of width ``dr`` (counter-clockwise positive).
 
@@ -292,7 +405,7 @@ def profile_peak(r, vt, sign, min_count=None, counts=None):
 
 
 def measure_vortex(pos, vel, centre, sign, scale, width, dr=0.5e-6, min_radius=0.5e-6,
-                   min_vtheta=0.0):
+                   min_vtheta=0.0, max_nfev=MAX_NFEV, y_sorted=None):
     """Fit and profile of one vortex near ``centre`` from element positions and velocities.
 
     ``vel`` in any Galilean frame: the background flow is part of the model, uniform plus a
@@ -300,9 +413,18 @@ def measure_vortex(pos, vel, centre, sign, scale, width, dr=0.5e-6, min_radius=0
     vortices' far fields; its rotation would be the vortex's own). ``scale`` is a first
     estimate of the radius (it sets the window: 3 scale, at least 3 um). Returns a dict (see
     :class:`Vortices`), or None when too few elements are near or the azimuthal profile about
-    the guess peaks below 3/4 of ``min_vtheta``.
+    the guess peaks below 3/4 of ``min_vtheta``. ``max_nfev``: the fit gives up (not fitted)
+    after that many evaluations of the residual (see :data:`MAX_NFEV`). ``y_sorted``: (order,
+    y[order]) of the elements by height, to look only at those within the window's height
+    (the same elements in the same order, found faster; :func:`find_vortices` passes it).
     """
     window = max(3.0 * scale, 3e-6)
+    if y_sorted is not None:
+        order, ys = y_sorted
+        margin = window * (1 + 1e-6)
+        lo, hi = np.searchsorted(ys, (centre[1] - margin, centre[1] + margin))
+        band = np.sort(order[lo:hi])
+        pos, vel = pos[band], vel[band]
     dx = np.mod(pos[:, 0] - centre[0] + 0.5 * width, width) - 0.5 * width
     dy = pos[:, 1] - centre[1]
     near = dx * dx + dy * dy <= window * window
@@ -321,38 +443,23 @@ def measure_vortex(pos, vel, centre, sign, scale, width, dr=0.5e-6, min_radius=0
     rc0 = max(r_guess / LAMB_OSEEN_RMAX, min_radius)
     gam0 = sign * 2 * np.pi * rc0 * max(vt_guess, 1e-3) / LAMB_OSEEN_VMAX
 
-    def background(p, ddx, ddy):
-        # uniform + symmetric gradient (strain and dilatation, no rotation: that is the vortex's)
-        return p[4] + p[6] * ddx + p[7] * ddy, p[5] + p[7] * ddx + p[8] * ddy
-
-    def residual(p):
-        # p[3] = log(r_c / rc0): r_c stays positive without bounds (so MINPACK's fast
-        # Levenberg-Marquardt can be used)
-        mu, mv = lamb_oseen(dx - p[0], dy - p[1], p[2], rc0 * np.exp(p[3]))
-        bu, bv = background(p, dx, dy)
-        return np.concatenate([mu + bu - u, mv + bv - v])
-
-    def jacobian(p):
-        return _lamb_oseen_jacobian(dx, dy, p, rc0)
-
     vscale = max(abs(vt_guess), 1.0)
     p0 = [0.0, 0.0, gam0, 0.0, u0, v0, 0.0, 0.0, 0.0]
     xs = [scale, scale, abs(gam0) + 1e-12, 1.0, vscale, vscale] + [vscale / window] * 3
+    model = _LambOseenFit(dx, dy, u, v, rc0)
     fitted = False
     try:
-        fit = optimize.least_squares(residual, p0, jac=jacobian, method="lm", x_scale=xs)
-        p = fit.x
+        p, res, ok = model.fit(p0, xs, max_nfev=max_nfev)
         rc = rc0 * np.exp(p[3])
-        res = fit.fun
         total = np.concatenate([u - u.mean(), v - v.mean()])
         r2 = 1.0 - np.sum(res * res) / max(np.sum(total * total), 1e-300)
-        fitted = (bool(fit.success) and np.sign(p[2]) == sign and abs(p[0]) < window / 2
+        fitted = (ok and np.sign(p[2]) == sign and abs(p[0]) < window / 2
                   and abs(p[1]) < window / 2 and 0.2 * min_radius < rc < window)
     except (ValueError, np.linalg.LinAlgError):
         pass
     if fitted:
         cx, cy, gam = p[:3]
-        bu, bv = background(p, dx, dy)
+        bu, bv = _background(p, dx, dy)
     else:
         cx = cy = 0.0
         gam = rc = r2 = np.nan
@@ -400,7 +507,7 @@ def find_vortices(pos, vel, x0, width, y0, y1, h=0.5e-6, sigma=0.6e-6, radius=2e
     field = grid_velocity(pos, vel, x0, width, y0, y1, h, sigma)
     # Gamma_2 is Galilean invariant (it subtracts the disk's own mean): no bulk removal needed,
     # and none wanted, for a bulk profile that varies with y would add its shear as rotation.
-    _, g2 = gamma_fields(field, radius)
+    _, g2 = gamma_fields(field, radius, gamma1=False)
     rel, ub, vb = field.minus_bulk()
     min_area = np.pi * (1e-6) ** 2 if min_area is None else min_area
     candidates = []
@@ -417,9 +524,12 @@ def find_vortices(pos, vel, x0, width, y0, y1, h=0.5e-6, sigma=0.6e-6, radius=2e
                 candidates.append((a, sign, field.x[ix], field.y[iy]))
     candidates.sort(key=lambda c: -c[0])
     found = []
+    order = np.argsort(pos[:, 1], kind="stable")
+    y_sorted = (order, pos[order, 1])
     for a, sign, cx, cy in candidates[:max_count]:
         scale = max(np.sqrt(a / np.pi), min_radius)
-        vx = measure_vortex(pos, vel, (cx, cy), sign, scale, width, min_vtheta=min_vtheta)
+        vx = measure_vortex(pos, vel, (cx, cy), sign, scale, width, min_vtheta=min_vtheta,
+                            y_sorted=y_sorted)
         if vx is None or not vx["fitted"]:
             continue
         if (vx["radius"] < min_radius or not vx["v_theta"] >= min_vtheta
@@ -481,6 +591,32 @@ def track_vortices(frame, x, y, sign, radius, width, link_distance=1.5e-6):
 # the analysis
 
 
+def default_workers():
+    """Processes for the per-frame vortex search: ``DM2_WORKERS`` if set, else the cores this
+    process may use."""
+    env = os.environ.get("DM2_WORKERS")
+    if env:
+        return max(1, int(env))
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:
+        return max(1, os.cpu_count() or 1)
+
+
+def frame_vortices(pos, vel, mol, x0, width, y_impact, h, sigma, radius, min_vtheta,
+                   min_radius, wall_margin):
+    """The vortices of one frame's specimen elements (:func:`find_vortices`), without those
+    within ``wall_margin`` of the impact end, each with ``n_grains`` (:func:`vortex_location`).
+    What :class:`Vortices` does per frame, in this process or in a worker."""
+    top = pos[:, 1].max() + 2e-6
+    found, _, _, _ = find_vortices(pos, vel, x0, width, y_impact, top, h, sigma, radius,
+                                   min_vtheta=min_vtheta, min_radius=min_radius)
+    found = [vx for vx in found if vx["y"] - y_impact > wall_margin]
+    for vx in found:
+        vx["n_grains"] = vortex_location(pos, mol, (vx["x"], vx["y"]), vx["radius"], width)
+    return found
+
+
 class Vortices(Dm2Analysis):
     """Vortices of each frame, tracked across frames (R3, R4).
 
@@ -502,6 +638,10 @@ class Vortices(Dm2Analysis):
     wall_margin : float
         vortices centred closer than this to the impact end (the wall contact) are left out,
         m (default 3e-6).
+    workers : int
+        processes searching the frames (default :func:`default_workers`: ``DM2_WORKERS`` or
+        the usable cores); each frame is searched by the same code whichever process does it,
+        so the results do not depend on it. 1: all in this process.
 
     Results
     -------
@@ -514,8 +654,9 @@ class Vortices(Dm2Analysis):
 
     def __init__(self, atoms, params, reference=None, h=0.5e-6, sigma=0.6e-6, radius=2e-6,
                  min_vtheta=None, min_radius=0.75e-6, time_of_interest=None,
-                 link_distance=1.5e-6, wall_margin=3e-6, **kwargs):
+                 link_distance=1.5e-6, wall_margin=3e-6, workers=None, **kwargs):
         super().__init__(atoms, params, reference, **kwargs)
+        self.workers = default_workers() if workers is None else max(1, int(workers))
         self.wall_margin = wall_margin
         self.h, self.sigma, self.radius = h, sigma, radius
         self.min_vtheta = 0.05 * params.v if min_vtheta is None else min_vtheta
@@ -528,32 +669,52 @@ class Vortices(Dm2Analysis):
         super()._prepare()
         self._rows = []
         self._count = np.zeros(self.n_frames, dtype=int)
+        self._pending = []
+        self._pool = None
+        if self.workers > 1 and self.n_frames >= 2 * self.workers:
+            # fork: the workers start at once and need nothing pickled but each frame's arrays
+            ctx = (multiprocessing.get_context("fork")
+                   if "fork" in multiprocessing.get_all_start_methods() else None)
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=ctx)
+        ref = self.reference
+        self._mol = ref.mol[ref.specimen]
 
     def _single_frame(self):
         self._record_time()
         frame = self.frame()
         ref = self.reference
         sel = ref.specimen
-        pos, vel = frame.pos[sel], frame.vel[sel]
-        top = pos[:, 1].max() + 2e-6
-        found, _, _, _ = find_vortices(pos, vel, ref.x0, ref.width, ref.y_impact, top, self.h,
-                                       self.sigma, self.radius, min_vtheta=self.min_vtheta,
-                                       min_radius=self.min_radius)
-        mol = ref.mol[sel]
-        found = [vx for vx in found if vx["y"] - ref.y_impact > self.wall_margin]
-        for vx in found:
-            vx["n_grains"] = vortex_location(pos, mol, (vx["x"], vx["y"]), vx["radius"],
-                                             ref.width)
-            vx["frame"] = self._frame_index
-            vx["time"] = frame.time
-            self._rows.append(vx)
-        self._count[self._frame_index] = len(found)
+        args = (frame.pos[sel], frame.vel[sel], self._mol, ref.x0, ref.width, ref.y_impact,
+                self.h, self.sigma, self.radius, self.min_vtheta, self.min_radius,
+                self.wall_margin)
+        if self._pool is not None:
+            job = self._pool.submit(frame_vortices, *args)
+        else:
+            job = frame_vortices(*args)
+        self._pending.append((self._frame_index, frame.time, job))
+
+    def _collect(self):
+        """The found vortices of every frame, in frame order (waits for the workers)."""
+        try:
+            for i, time, job in self._pending:
+                found = job.result() if self._pool is not None else job
+                for vx in found:
+                    vx["frame"] = i
+                    vx["time"] = time
+                    self._rows.append(vx)
+                self._count[i] = len(found)
+        finally:
+            if self._pool is not None:
+                self._pool.shutdown(cancel_futures=True)
+                self._pool = None
+            self._pending = []
 
     _COLUMNS = ("frame", "time", "x", "y", "sign", "radius", "v_theta", "core_radius",
                 "circulation", "fit_r2", "radius_profile", "v_theta_profile", "area_radius",
                 "n_grains")
 
     def _conclude(self):
+        self._collect()
         r = self.results
         r.time = self._time
         r.count = self._count
