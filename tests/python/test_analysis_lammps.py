@@ -153,3 +153,47 @@ def test_missing_files_are_named(tmp_path, tiny):
     (tmp_path / "run.json").write_text('{"dt": 1e-11}')
     with pytest.raises(ValueError, match="impact velocity"):
         RunDir(tmp_path)
+
+
+def test_frame_store_gives_the_numbers_of_the_mdanalysis_reader(tiny):
+    """dm2tools.rundir.FrameStore (the fast one-pass reader the pipeline uses) against
+    MDAnalysis's reader through Frame.from_ts: every frame, bit for bit."""
+    from dm2tools.rundir import ANALYSIS_COLUMNS, FrameStore, reference_state
+
+    store = FrameStore(tiny.dump_path)
+    traj = tiny.universe.trajectory
+    assert len(store) == traj.n_frames
+    assert np.array_equal(store.steps, frame_steps(tiny.universe))
+    assert np.array_equal(store.ids, tiny.universe.atoms.ids)
+    for i, ts in enumerate(traj):
+        a, b = Frame.from_ts(ts, tiny.params), store.frame(i, tiny.params)
+        assert (a.step, a.time, a.box) == (b.step, b.time, b.box)
+        for key in ("pos", "vel", "u"):
+            assert np.array_equal(getattr(a, key), getattr(b, key)), (i, key)
+        assert set(b.data) == set(ANALYSIS_COLUMNS) & set(a.data)
+        for key in b.data:
+            assert np.array_equal(a.data[key], b.data[key]), (i, key)
+    ra, rb = reference_state(tiny.universe, tiny.params), store.reference(tiny.params)
+    for key in ("ids", "mol", "pos0", "specimen", "surface"):
+        assert np.array_equal(getattr(ra, key), getattr(rb, key)), key
+    assert (ra.x0, ra.width, ra.y_impact, ra.y_top) == (rb.x0, rb.width, rb.y_impact, rb.y_top)
+    # read lazily: the first frame at once, the others on load(), with a call per frame
+    lazy = FrameStore(tiny.dump_path, lazy=True)
+    assert len(lazy) == 1 and not lazy.loaded
+    seen = []
+    lazy.load(on_frame=seen.append)
+    assert seen == list(range(len(store))) and lazy.loaded
+
+
+def test_analyses_over_the_frame_store_equal_the_mdanalysis_pass(tiny):
+    """The same analysis run over the trajectory (MDAnalysis) and over the FrameStore."""
+    from dm2tools.rundir import FrameStore
+
+    store = FrameStore(tiny.dump_path)
+    a = ShockFront(tiny.universe, tiny.params, tiny.reference).run()
+    b = ShockFront(store, tiny.params, tiny.reference).run()
+    assert np.array_equal(a.results.fronts, b.results.fronts, equal_nan=True)
+    assert a.results.shock_speed == b.results.shock_speed
+    a = ShockStress(tiny.universe, tiny.params, tiny.reference).run()
+    b = ShockStress(store, tiny.params, tiny.reference).run()
+    assert np.array_equal(a.results.pressure, b.results.pressure, equal_nan=True)

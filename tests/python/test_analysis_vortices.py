@@ -145,3 +145,43 @@ def test_voronoi_grains_are_periodic():
     pos = hex_lattice(20, 10)
     mol = voronoi_grains(pos, 6, 20e-6, np.random.default_rng(0))
     assert set(mol) <= set(range(1, 7)) and len(set(mol)) >= 4
+
+
+def test_fit_is_scipy_least_squares():
+    """The vortex fit calls MINPACK directly (_LambOseenFit.fit); it gives the numbers of
+    scipy.optimize.least_squares(method="lm") with lamb_oseen and _lamb_oseen_jacobian, bit
+    for bit."""
+    from scipy import optimize
+
+    from dm2tools.analysis.vortices import (_background, _lamb_oseen_jacobian, _LambOseenFit,
+                                            lamb_oseen)
+
+    pos, vel = lattice_flow(VORTICES[:1], background=(3.0, -40.0), noise=2.0, seed=7)
+    x0, y0, rc, _, _ = VORTICES[0]
+    dx, dy = pos[:, 0] - (x0 + 0.4e-6), pos[:, 1] - (y0 - 0.3e-6)
+    near = dx * dx + dy * dy < (7e-6) ** 2
+    dx, dy, u, v = dx[near], dy[near], vel[near, 0], vel[near, 1]
+    rc0 = 1.3e-6
+    p0 = [0.0, 0.0, 2 * np.pi * rc0 * 20 / 0.6382, 0.0, u.mean(), v.mean(), 0.0, 0.0, 0.0]
+    xs = [6e-6, 6e-6, p0[2], 1.0, 20.0, 20.0] + [20.0 / 7e-6] * 3
+
+    def residual(p):
+        mu, mv = lamb_oseen(dx - p[0], dy - p[1], p[2], rc0 * np.exp(p[3]))
+        bu, bv = _background(p, dx, dy)
+        return np.concatenate([mu + bu - u, mv + bv - v])
+
+    ref = optimize.least_squares(residual, p0, method="lm", x_scale=xs,
+                                 jac=lambda p: _lamb_oseen_jacobian(dx, dy, p, rc0))
+    p, res, ok = _LambOseenFit(dx, dy, u, v, rc0).fit(p0, xs)
+    assert ok == ref.success
+    assert np.array_equal(p, ref.x) and np.array_equal(res, ref.fun)
+    assert rc0 * np.exp(p[3]) == pytest.approx(rc, rel=0.1)
+
+
+def test_worker_processes_give_the_same_vortices(vortex_run):
+    run = RunDir(vortex_run)
+    one = Vortices(run.universe, run.params, run.reference, workers=1).run()
+    two = Vortices(run.frames, run.params, run.reference, workers=2).run()
+    assert list(one.results.count) == list(two.results.count)
+    for key, col in one.results.vortices.items():
+        assert np.array_equal(col, two.results.vortices[key]), key

@@ -68,8 +68,13 @@ def analyze_run(path, names=ANALYSES, verbose=False, **options):
     else:
         notes.append(f"{run.path / 'breaks.dump'} is missing: no break statistics (R11-R12)")
     names = list(names)
+    # the dump in memory: its first frame (the reference state) now, the rest while the
+    # vortex search, the slowest analysis, already works on the frames read
+    store = run.open_frames()
     analyses = build_analyses(run, names, breaks=breaks, **options)
-    run_frames(list(analyses.values()), run.frames, run.params, verbose=verbose)
+    vortices = analyses.get("vortices")
+    store.load(on_frame=vortices.prefetch if vortices is not None else None)
+    run_frames(list(analyses.values()), store, run.params, verbose=verbose)
     surface = None
     if run.has_fs_grains:
         surface = from_grain_histories(run.fs_grains(), run.params)

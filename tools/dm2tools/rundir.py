@@ -334,46 +334,78 @@ class FrameStore:
     :data:`ANALYSIS_COLUMNS`) are kept: ~16 bytes per element and frame plus 8 per column.
 
     ``len(store)``, ``store.steps``, ``store.ids``, ``store.frame(i, params)`` (a
-    :class:`Frame`), ``store.reference(params)``.
+    :class:`Frame`), ``store.reference(params)``. With ``lazy=True`` only the first frame is
+    read (enough for the reference state) until :meth:`load` reads the others, calling
+    ``on_frame(i)`` after each (so work on the frames can start while the file is read).
     """
 
-    def __init__(self, path, columns=ANALYSIS_COLUMNS):
+    def __init__(self, path, columns=ANALYSIS_COLUMNS, lazy=False):
         self.path = Path(path)
-        self.steps, self.origins, self.lengths = [], [], []
+        self.columns = columns
+        self._steps, self.origins, self.lengths = [], [], []
         self.pos, self.vel = [], []
         self.data = []
         self.ids = None
-        for step, bounds, names, table in iter_dump_frames(self.path):
-            col = {c: i for i, c in enumerate(names)}
-            missing = [c for c in REQUIRED_COLUMNS if c not in col]
-            if missing:
-                raise ValueError(f"{self.path} lacks the column(s) {' '.join(missing)} (has: "
-                                 f"{' '.join(names)}); the analyses need "
-                                 f"{' '.join(REQUIRED_COLUMNS)}")
-            ids = table[:, col["id"]].astype(np.int64)
-            order = np.argsort(ids)
-            if self.ids is None:
-                self.ids = ids[order]
-            elif len(ids) != len(self.ids):
-                raise ValueError(f"{self.path}: the number of elements changes at step {step}")
-            lo = bounds[:, 0]
-            # as MDAnalysis: float32 coordinates, shifted to the box origin in float64 and
-            # stored as float32 again; float32 velocities; box lengths float32
-            table = table[order]
-            xyz = table[:, [col["x"], col["y"], col["z"]]].astype(np.float32)
-            xyz -= lo[None, :]
-            self.pos.append(xyz[:, :2].copy())
-            self.vel.append(table[:, [col["vx"], col["vy"]]].astype(np.float32))
-            self.data.append({c: table[:, col[c]].copy() for c in columns if c in col})
-            self.steps.append(step)
-            self.origins.append(lo)
-            self.lengths.append(np.array(bounds[:, 1] - bounds[:, 0], dtype=np.float32))
-        if not self.steps:
+        self._frames = iter_dump_frames(self.path)
+        if not self._add(next(self._frames, None)):
             raise ValueError(f"{self.path} has no frame")
-        self.steps = np.array(self.steps, dtype=np.int64)
+        if not lazy:
+            self.load()
+
+    @property
+    def loaded(self):
+        return self._frames is None
+
+    @property
+    def steps(self):
+        return np.array(self._steps, dtype=np.int64)
+
+    def load(self, on_frame=None):
+        """Read the frames not read yet; ``on_frame(i)`` after each. Returns the store."""
+        if self._frames is None:
+            return self
+        if on_frame is not None:
+            on_frame(0)
+        for item in self._frames:
+            self._add(item)
+            if on_frame is not None:
+                on_frame(len(self._steps) - 1)
+        self._frames = None
+        return self
+
+    def _add(self, item):
+        if item is None:
+            return False
+        columns = self.columns
+        step, bounds, names, table = item
+        col = {c: i for i, c in enumerate(names)}
+        missing = [c for c in REQUIRED_COLUMNS if c not in col]
+        if missing:
+            raise ValueError(f"{self.path} lacks the column(s) {' '.join(missing)} (has: "
+                             f"{' '.join(names)}); the analyses need "
+                             f"{' '.join(REQUIRED_COLUMNS)}")
+        ids = table[:, col["id"]].astype(np.int64)
+        order = np.argsort(ids)
+        if self.ids is None:
+            self.ids = ids[order]
+        elif len(ids) != len(self.ids):
+            raise ValueError(f"{self.path}: the number of elements changes at step {step}")
+        lo = bounds[:, 0]
+        # as MDAnalysis: float32 coordinates, shifted to the box origin in float64 and
+        # stored as float32 again; float32 velocities; box lengths float32
+        table = table[order]
+        xyz = table[:, [col["x"], col["y"], col["z"]]].astype(np.float32)
+        xyz -= lo[None, :]
+        self.pos.append(xyz[:, :2].copy())
+        self.vel.append(table[:, [col["vx"], col["vy"]]].astype(np.float32))
+        self.data.append({c: table[:, col[c]].copy() for c in columns if c in col})
+        self._steps.append(step)
+        self.origins.append(lo)
+        self.lengths.append(np.array(bounds[:, 1] - bounds[:, 0], dtype=np.float32))
+        return True
 
     def __len__(self):
-        return len(self.steps)
+        return len(self._steps)
 
     def frame(self, i, params):
         """Frame ``i`` as :meth:`Frame.from_ts` makes it from MDAnalysis's timestep."""
@@ -382,7 +414,7 @@ class FrameStore:
         vel = self.vel[i].astype(np.float64)
         u = vel.copy()
         u[:, 1] += params.v
-        step = int(self.steps[i])
+        step = int(self._steps[i])
         lengths = self.lengths[i][:2].astype(np.float64)
         box = (origin[0], origin[0] + lengths[0], origin[1], origin[1] + lengths[1])
         return Frame(step, step * params.dt - params.impact_time, pos, vel, u, box,
@@ -668,8 +700,16 @@ class RunDir:
     @cached_property
     def frames(self):
         """All frames of the dump in memory (:class:`FrameStore`, read once on first use);
-        what :func:`dm2tools.pipeline.analyze_run` and the figures use."""
+        what :func:`dm2tools.pipeline.analyze_run` and the figures use. (The pipeline opens it
+        with :meth:`open_frames` and reads the rest while the vortex search starts.)"""
         return FrameStore(self.dump_path)
+
+    def open_frames(self):
+        """:attr:`frames` with only its first frame read (``FrameStore(lazy=True)``): call its
+        ``load()`` before using more."""
+        if not self.has_frames:
+            self.__dict__["frames"] = FrameStore(self.dump_path, lazy=True)
+        return self.frames
 
     @property
     def has_frames(self):

@@ -665,49 +665,67 @@ class Vortices(Dm2Analysis):
                                  else (14e-9 if params.v < 170 else 18e-9))
         self.link_distance = link_distance
 
+    def _start_pool(self, n_frames):
+        if getattr(self, "_pool", None) is None and self.workers > 1 and (
+                n_frames is None or n_frames >= 2 * self.workers):
+            # fork: the workers start at once and need nothing pickled but each frame's arrays
+            ctx = (multiprocessing.get_context("fork")
+                   if "fork" in multiprocessing.get_all_start_methods() else None)
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=ctx)
+        return getattr(self, "_pool", None)
+
+    def _search(self, frame):
+        """The search of one frame: a job in the worker pool, or its result."""
+        ref = self.reference
+        sel = ref.specimen
+        args = (frame.pos[sel], frame.vel[sel], ref.mol[sel], ref.x0, ref.width, ref.y_impact,
+                self.h, self.sigma, self.radius, self.min_vtheta, self.min_radius,
+                self.wall_margin)
+        pool = getattr(self, "_pool", None)
+        return pool.submit(frame_vortices, *args) if pool is not None else frame_vortices(*args)
+
+    def prefetch(self, index):
+        """Start the search of frame ``index`` of the :class:`FrameStore` now, in the worker
+        pool (``store.load(on_frame=vortices.prefetch)``: the workers search the frames read
+        while the rest of the dump is read). ``run`` then uses these searches."""
+        if self.store is None or self._start_pool(None) is None:
+            return
+        if not hasattr(self, "_prefetched"):
+            self._prefetched = {}
+        self._prefetched[index] = self._search(self.store.frame(index, self.params))
+
     def _prepare(self):
         super()._prepare()
         self._rows = []
         self._count = np.zeros(self.n_frames, dtype=int)
         self._pending = []
-        self._pool = None
-        if self.workers > 1 and self.n_frames >= 2 * self.workers:
-            # fork: the workers start at once and need nothing pickled but each frame's arrays
-            ctx = (multiprocessing.get_context("fork")
-                   if "fork" in multiprocessing.get_all_start_methods() else None)
-            self._pool = ProcessPoolExecutor(self.workers, mp_context=ctx)
-        ref = self.reference
-        self._mol = ref.mol[ref.specimen]
+        self._start_pool(self.n_frames)
+        if not hasattr(self, "_prefetched"):
+            self._prefetched = {}
 
     def _single_frame(self):
         self._record_time()
         frame = self.frame()
-        ref = self.reference
-        sel = ref.specimen
-        args = (frame.pos[sel], frame.vel[sel], self._mol, ref.x0, ref.width, ref.y_impact,
-                self.h, self.sigma, self.radius, self.min_vtheta, self.min_radius,
-                self.wall_margin)
-        if self._pool is not None:
-            job = self._pool.submit(frame_vortices, *args)
-        else:
-            job = frame_vortices(*args)
-        self._pending.append((self._frame_index, frame.time, job))
+        i = self._frame_index
+        job = self._prefetched.pop(i) if i in self._prefetched else self._search(frame)
+        self._pending.append((i, frame.time, job))
 
     def _collect(self):
         """The found vortices of every frame, in frame order (waits for the workers)."""
         try:
             for i, time, job in self._pending:
-                found = job.result() if self._pool is not None else job
+                found = job if isinstance(job, list) else job.result()
                 for vx in found:
                     vx["frame"] = i
                     vx["time"] = time
                     self._rows.append(vx)
                 self._count[i] = len(found)
         finally:
-            if self._pool is not None:
+            if getattr(self, "_pool", None) is not None:
                 self._pool.shutdown(cancel_futures=True)
                 self._pool = None
             self._pending = []
+            self._prefetched = {}
 
     _COLUMNS = ("frame", "time", "x", "y", "sign", "radius", "v_theta", "core_radius",
                 "circulation", "fit_r2", "radius_profile", "v_theta_profile", "area_radius",
