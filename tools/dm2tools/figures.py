@@ -461,14 +461,43 @@ NEEDS = {"velocity_field": (), "vortex_zoom": ("vortices",),
          "stress_history": ("stress",)}
 
 
-def all_figures(analysis, folder):
-    """Every figure whose analyses were run; returns {name: path}."""
-    out = {}
-    for name, fn in ALL.items():
+#: the figures that take longest to draw (thousands of discs and arrows): drawn first
+_SLOW = ("velocity_field", "ejecta", "vortex_zoom")
+_JOB = None
+
+
+def _draw(name):
+    analysis, folder = _JOB
+    return name, ALL[name](analysis, folder)
+
+
+def all_figures(analysis, folder, workers=None):
+    """Every figure whose analyses were run; returns {name: path}.
+
+    ``workers`` processes draw them (default: as the vortex search,
+    :func:`dm2tools.analysis.vortices.default_workers`); they are forked with the analysis
+    in memory, so nothing is recomputed or pickled but the figure names and paths."""
+    global _JOB
+    from .analysis.vortices import default_workers
+
+    names = []
+    for name in ALL:
         need = NEEDS[name]
         if any(n == "surface" and analysis.surface is None for n in need):
             continue
         if any(n != "surface" and n not in analysis.analyses for n in need):
             continue
-        out[name] = fn(analysis, folder)
-    return out
+        names.append(name)
+    workers = default_workers() if workers is None else max(1, int(workers))
+    import multiprocessing
+    if workers < 2 or len(names) < 2 or "fork" not in multiprocessing.get_all_start_methods():
+        return {name: ALL[name](analysis, folder) for name in names}
+    order = sorted(names, key=lambda n: n not in _SLOW)
+    Path(folder).mkdir(parents=True, exist_ok=True)
+    _JOB = (analysis, folder)
+    try:
+        with multiprocessing.get_context("fork").Pool(min(workers, len(names))) as pool:
+            made = dict(pool.imap_unordered(_draw, order))
+    finally:
+        _JOB = None
+    return {name: made[name] for name in names}

@@ -158,16 +158,27 @@ def gamma_fields(field, radius, gamma1=True):
         um, vm = su / n, sv / n
     g1 = np.zeros((ny, nx))
     g2 = np.zeros((ny, nx))
-    cnt = np.zeros((ny, nx))
+    # the valid neighbours of each point (an exact count: n less the point itself)
+    cnt = n - valid
     tiny = 1e-300
+    wu, wv, t, h = (np.empty((ny, nx)) for _ in range(4))
     for di, dj in offsets:
         us, vs, ms = view(U, di, dj), view(V, di, dj), view(M, di, dj)
         inv = 1.0 / np.hypot(dj, di)
         if gamma1:
             g1 += ms * (dj * vs - di * us) * inv / np.maximum(np.hypot(us, vs), tiny)
-        wu, wv = us - um, vs - vm
-        g2 += ms * (dj * wv - di * wu) * inv / np.maximum(np.hypot(wu, wv), tiny)
-        cnt += ms
+        # g2 += ms * (dj * wv - di * wu) * inv / max(hypot(wu, wv), tiny), in place
+        np.subtract(us, um, out=wu)
+        np.subtract(vs, vm, out=wv)
+        np.multiply(wv, dj, out=t)
+        np.multiply(wu, di, out=h)
+        t -= h
+        t *= ms
+        t *= inv
+        np.hypot(wu, wv, out=h)
+        np.maximum(h, tiny, out=h)
+        t /= h
+        g2 += t
     good = valid & (cnt >= 0.7 * len(offsets))
     with np.errstate(invalid="ignore", divide="ignore"):
         g1 = np.where(good, g1 / cnt, np.nan) if gamma1 else None
@@ -265,12 +276,12 @@ def _background(p, dx, dy):
     return p[4] + p[6] * dx + p[7] * dy, p[5] + p[7] * dx + p[8] * dy
 
 
-#: evaluations of the residual after which a vortex fit gives up (counts as not fitted).
-#: On the default 89 m/s run every fit that gave a vortex needed at most 56 (median 18) of
-#: scipy's default 900; fits that run on are fits that do not converge to a vortex (none
-#: of those between 200 and 900 evaluations gave one; the 1.3 % that reached 900 took a third
-#: of the fitting time).
-MAX_NFEV = 200
+#: evaluations of the residual after which a vortex fit gives up (counts as not fitted;
+#: scipy's default is 900). On the default 89 m/s run, with 900, the 3687 fits that gave a
+#: vortex needed at most 349 evaluations (two needed more than 200, the median is 18), while
+#: the 1.3 % of fits that reached 900 (none of them converging) took a third of the fitting
+#: time.
+MAX_NFEV = 500
 
 #: MINPACK's lmder exit codes that scipy.optimize.least_squares calls a success
 _LMDER_SUCCESS = (1, 2, 3, 4)
@@ -313,29 +324,53 @@ class _LambOseenFit:
             r2 = X * X + Y * Y
             rcc = rc * rc
             x = r2 / rcc
-            self._t = (rc, rcc, X, Y, r2, x, np.expm1(-x))
+            nem1 = -np.expm1(-x)
+            self._t = (rc, rcc, X, Y, r2, x, nem1, r2.min() > 0, x.min() >= 1e-4)
             self._key = key
         return self._t
 
     def residual(self, p):
-        rc, rcc, X, Y, r2, x, em1 = self._terms(p)
+        rc, rcc, X, Y, r2, x, nem1, r2pos, large = self._terms(p)
+        n = self.n
         with np.errstate(invalid="ignore", divide="ignore"):
-            f = np.where(r2 > 0, p[2] / (2 * np.pi * r2) * (-em1), 0.0)
-        bu, bv = _background(p, self.dx, self.dy)
-        return np.concatenate([-f * Y + bu - self.u, f * X + bv - self.v])
+            f = p[2] / (2 * np.pi * r2) * nem1
+        if not r2pos:
+            f = np.where(r2 > 0, f, 0.0)
+        out = np.empty(2 * n)
+        # [(-f Y + bu) - u, (f X + bv) - v], bu = (p4 + p6 dx) + p7 dy, bv = (p5 + p7 dx) + p8 dy
+        # (the operations of lamb_oseen and _background, in their order)
+        ou, ov = out[:n], out[n:]
+        bu = p[6] * self.dx
+        bu += p[4]
+        bu += p[7] * self.dy
+        np.multiply(-f, Y, out=ou)
+        ou += bu
+        ou -= self.u
+        bv = p[7] * self.dx
+        bv += p[5]
+        bv += p[8] * self.dy
+        np.multiply(f, X, out=ov)
+        ov += bv
+        ov -= self.v
+        return out
 
     def jacobian(self, p):
-        rc, rcc, X, Y, r2, x, em1 = self._terms(p)
+        rc, rcc, X, Y, r2, x, nem1, r2pos, large = self._terms(p)
         gam = p[2]
         n = self.n
         E = np.exp(-x)
-        small = x < 1e-4
-        xs = np.where(small, 1.0, x)
         k = gam / (2 * np.pi * rc * rc)
         kr = k / rcc
-        # as _lamb_oseen_jacobian (em1 = expm1(-xs) wherever the branch is used)
-        f = np.where(small, k * (1 - 0.5 * x), k * (-em1) / xs)
-        fp = np.where(small, kr * (-0.5 + x / 3.0), kr * (E / xs + em1 / (xs * xs)))
+        # as _lamb_oseen_jacobian (nem1 = -expm1(-xs) wherever its branch is used; with no
+        # element at x < 1e-4, np.where would pick the second branch everywhere)
+        if large:
+            f = k * nem1 / x
+            fp = kr * (E / x - nem1 / (x * x))
+        else:
+            small = x < 1e-4
+            xs = np.where(small, 1.0, x)
+            f = np.where(small, k * (1 - 0.5 * x), k * nem1 / xs)
+            fp = np.where(small, kr * (-0.5 + x / 3.0), kr * (E / xs - nem1 / (xs * xs)))
         dfds = -gam * E / (np.pi * rc * rc)
         J = self._J0.copy()
         XYfp = 2 * X * Y * fp
