@@ -304,15 +304,16 @@ class _LambOseenFit:
     def __init__(self, dx, dy, u, v, rc0):
         self.dx, self.dy, self.u, self.v, self.rc0 = dx, dy, u, v, rc0
         self.n = n = len(dx)
-        # the constant columns of the Jacobian (background), as _lamb_oseen_jacobian fills them
-        J = np.zeros((2 * n, 9))
-        J[:n, 4] = 1.0
-        J[n:, 5] = 1.0
-        J[:n, 6] = dx
-        J[:n, 7] = dy
-        J[n:, 7] = dx
-        J[n:, 8] = dy
-        self._J0 = J
+        # the Jacobian by columns (MINPACK's col_deriv: row j = derivatives by p[j]), with
+        # the constant background derivatives filled in, as _lamb_oseen_jacobian fills them
+        JT = np.zeros((9, 2 * n))
+        JT[4, :n] = 1.0
+        JT[5, n:] = 1.0
+        JT[6, :n] = dx
+        JT[7, :n] = dy
+        JT[7, n:] = dx
+        JT[8, n:] = dy
+        self._JT0 = JT
         self._key = None
 
     def _terms(self, p):
@@ -324,13 +325,15 @@ class _LambOseenFit:
             r2 = X * X + Y * Y
             rcc = rc * rc
             x = r2 / rcc
-            nem1 = -np.expm1(-x)
-            self._t = (rc, rcc, X, Y, r2, x, nem1, r2.min() > 0, x.min() >= 1e-4)
+            negx = -x
+            nem1 = -np.expm1(negx)
+            self._t = (rc, rcc, X, Y, -Y, 2 * X, 2 * Y, r2, x, negx, nem1, r2.min() > 0,
+                       x.min() >= 1e-4)
             self._key = key
         return self._t
 
     def residual(self, p):
-        rc, rcc, X, Y, r2, x, nem1, r2pos, large = self._terms(p)
+        rc, rcc, X, Y, negY, X2, Y2, r2, x, negx, nem1, r2pos, large = self._terms(p)
         n = self.n
         with np.errstate(invalid="ignore", divide="ignore"):
             f = p[2] / (2 * np.pi * r2) * nem1
@@ -338,12 +341,12 @@ class _LambOseenFit:
             f = np.where(r2 > 0, f, 0.0)
         out = np.empty(2 * n)
         # [(-f Y + bu) - u, (f X + bv) - v], bu = (p4 + p6 dx) + p7 dy, bv = (p5 + p7 dx) + p8 dy
-        # (the operations of lamb_oseen and _background, in their order)
+        # (the operations of lamb_oseen and _background, in their order; -f Y = f (-Y))
         ou, ov = out[:n], out[n:]
         bu = p[6] * self.dx
         bu += p[4]
         bu += p[7] * self.dy
-        np.multiply(-f, Y, out=ou)
+        np.multiply(f, negY, out=ou)
         ou += bu
         ou -= self.u
         bv = p[7] * self.dx
@@ -355,10 +358,11 @@ class _LambOseenFit:
         return out
 
     def jacobian(self, p):
-        rc, rcc, X, Y, r2, x, nem1, r2pos, large = self._terms(p)
+        """The Jacobian by columns, (9, 2n): the transpose of :func:`_lamb_oseen_jacobian`."""
+        rc, rcc, X, Y, negY, X2, Y2, r2, x, negx, nem1, r2pos, large = self._terms(p)
         gam = p[2]
         n = self.n
-        E = np.exp(-x)
+        E = np.exp(negx)
         k = gam / (2 * np.pi * rc * rc)
         kr = k / rcc
         # as _lamb_oseen_jacobian (nem1 = -expm1(-xs) wherever its branch is used; with no
@@ -371,18 +375,31 @@ class _LambOseenFit:
             xs = np.where(small, 1.0, x)
             f = np.where(small, k * (1 - 0.5 * x), k * nem1 / xs)
             fp = np.where(small, kr * (-0.5 + x / 3.0), kr * (E / xs - nem1 / (xs * xs)))
-        dfds = -gam * E / (np.pi * rc * rc)
-        J = self._J0.copy()
-        XYfp = 2 * X * Y * fp
-        J[:n, 0] = XYfp
-        J[:n, 1] = 2 * Y * Y * fp + f
-        J[n:, 0] = -2 * X * X * fp - f
-        J[n:, 1] = -XYfp
-        J[:n, 2] = -Y * f / gam if gam else 0.0
-        J[n:, 2] = X * f / gam if gam else 0.0
-        J[:n, 3] = -Y * dfds
-        J[n:, 3] = X * dfds
-        return J
+        dfds = -gam * E
+        dfds /= np.pi * rc * rc
+        JT = self._JT0.copy()
+        # d/dcx: (2 X Y fp, -2 X X fp - f); d/dcy: (2 Y Y fp + f, -2 X Y fp)
+        a = JT[0, :n]
+        np.multiply(X2, Y, out=a)
+        a *= fp
+        np.negative(a, out=JT[1, n:])
+        b = JT[0, n:]
+        np.multiply(X2, X, out=b)
+        b *= fp
+        np.negative(b, out=b)
+        b -= f
+        c = JT[1, :n]
+        np.multiply(Y2, Y, out=c)
+        c *= fp
+        c += f
+        if gam:
+            np.multiply(negY, f, out=JT[2, :n])
+            JT[2, :n] /= gam
+            np.multiply(X, f, out=JT[2, n:])
+            JT[2, n:] /= gam
+        np.multiply(negY, dfds, out=JT[3, :n])
+        np.multiply(X, dfds, out=JT[3, n:])
+        return JT
 
     def fit(self, p0, x_scale, ftol=1e-8, xtol=1e-8, gtol=1e-8, max_nfev=None):
         """MINPACK lmder from ``p0`` as ``least_squares(method="lm", x_scale=x_scale,
@@ -395,7 +412,7 @@ class _LambOseenFit:
             raise ValueError("Residuals are not finite in the initial point.")
         diag = 1 / np.asarray(x_scale, dtype=np.float64)
         x, info, status = _minpack._lmder(self.residual, self.jacobian, x0.copy(), (), True,
-                                           False, ftol, xtol, gtol,
+                                           True, ftol, xtol, gtol,
                                            max_nfev or 100 * len(x0), 100.0,
                                            diag)
         return x, info["fvec"], status in _LMDER_SUCCESS
@@ -423,16 +440,17 @@ def profile_peak(r, vt, sign, min_count=None, counts=None):
     s = sign * vt
     if counts is not None and min_count is not None:
         s = np.where(counts >= min_count, s, np.nan)
-    if not np.isfinite(s).any():
+    finite = np.isfinite(s)
+    if not finite.any():
         return np.nan, np.nan
-    k = int(np.nanargmax(s))
+    k = int(np.argmax(np.where(finite, s, -np.inf)))          # np.nanargmax, without copies
     rk, sk = r[k], s[k]
     if 0 < k < len(s) - 1 and np.isfinite(s[k - 1]) and np.isfinite(s[k + 1]):
         a, b, c = s[k - 1], s[k], s[k + 1]
         den = a - 2 * b + c
         if den < 0:
             off = 0.5 * (a - c) / den
-            off = float(np.clip(off, -0.5, 0.5))
+            off = min(max(float(off), -0.5), 0.5)
             dr = r[1] - r[0]
             rk = r[k] + off * dr
             sk = b - 0.25 * (a - c) * off
