@@ -335,10 +335,11 @@ class _LambOseenFit:
     def residual(self, p):
         rc, rcc, X, Y, negY, X2, Y2, r2, x, negx, nem1, r2pos, large = self._terms(p)
         n = self.n
-        with np.errstate(invalid="ignore", divide="ignore"):
+        if r2pos:
             f = p[2] / (2 * np.pi * r2) * nem1
-        if not r2pos:
-            f = np.where(r2 > 0, f, 0.0)
+        else:                                   # an element at the centre: f = 0 there
+            with np.errstate(invalid="ignore", divide="ignore"):
+                f = np.where(r2 > 0, p[2] / (2 * np.pi * r2) * nem1, 0.0)
         out = np.empty(2 * n)
         # [(-f Y + bu) - u, (f X + bv) - v], bu = (p4 + p6 dx) + p7 dy, bv = (p5 + p7 dx) + p8 dy
         # (the operations of lamb_oseen and _background, in their order; -f Y = f (-Y))
