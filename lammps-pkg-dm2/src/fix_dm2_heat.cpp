@@ -39,7 +39,7 @@ using MathConst::MY_PI4;
 /* ---------------------------------------------------------------------- */
 
 FixDM2Heat::FixDM2Heat(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), nmax(0), heat(nullptr), pair(nullptr)
+    Fix(lmp, narg, arg), pair(nullptr)
 {
   if (narg < 5) utils::missing_cmd_args(FLERR, "fix dm2/heat", error);
   cv = utils::numeric(FLERR, arg[3], false, lmp);
@@ -70,12 +70,13 @@ FixDM2Heat::FixDM2Heat(LAMMPS *lmp, int narg, char **arg) :
   extscalar = 1;
   global_freq = 1;
   comm_forward = 1;
-  comm_reverse = 1;
 }
 
 FixDM2Heat::~FixDM2Heat()
 {
-  memory->destroy(heat);
+  // the pair style stops conducting when the fix goes (if it is still the same style)
+  auto *p = force->pair ? dynamic_cast<PairDM2 *>(force->pair_match("dm2", 1, 0)) : nullptr;
+  if (p) p->request_conduction(0.0, 0);
 }
 
 int FixDM2Heat::setmask()
@@ -95,6 +96,7 @@ void FixDM2Heat::init()
   pair = dynamic_cast<PairDM2 *>(force->pair_match("dm2", 1, 0));
   if (!pair) error->all(FLERR, "Fix dm2/heat requires pair style dm2");
   pair->request_peratom(1);
+  pair->request_conduction(conduction ? lambda : 0.0, groupbit);
 
   // explicit conduction is stable while dt z g / (cv M) < 1 (Gershgorin bound
   // of the discrete Laplacian, forward Euler), g = lambda A / r at r = max(rmin, r0/2)
@@ -172,49 +174,16 @@ void FixDM2Heat::update_temperature(int conduct)
 {
   double *temperature = atom->temperature;
   double *rmass = atom->rmass;
-  double *radius = atom->radius;
-  double **x = atom->x;
   int *mask = atom->mask;
   const int nlocal = atom->nlocal;
-  const int newton_pair = force->newton_pair;
 
-  if (atom->nmax > nmax) {
-    memory->destroy(heat);
-    nmax = atom->nmax;
-    memory->create(heat, nmax, "dm2/heat:heat");
-  }
-  const int nclear = newton_pair ? nlocal + atom->nghost : nlocal;
-  for (int i = 0; i < nclear; i++) heat[i] = 0.0;
-
-  if (conduct && lambda > 0.0) {
-    const int dim3 = domain->dimension == 3;
-    const double dt = update->dt;
-    NeighList *list = pair->list;
-    int **firsttouch = pair->history_fix()->firstflag;
-    for (int ii = 0; ii < list->inum; ii++) {
-      const int i = list->ilist[ii];
-      if (!(mask[i] & groupbit)) continue;
-      const int *jlist = list->firstneigh[i];
-      const int *touch = firsttouch[i];
-      for (int jj = 0; jj < list->numneigh[i]; jj++) {
-        if (!touch[jj]) continue;    // neither linked nor in contact
-        const int j = jlist[jj] & NEIGHMASK;
-        if (!(mask[j] & groupbit)) continue;
-        const double dx = x[j][0] - x[i][0], dy = x[j][1] - x[i][1], dz = x[j][2] - x[i][2];
-        const double r = sqrt(dx * dx + dy * dy + dz * dz);
-        const double d = radius[i] + radius[j];
-        const double area = dim3 ? MY_PI4 * d * d : d;
-        const double dq = lambda * (temperature[j] - temperature[i]) / r * area * dt;
-        heat[i] += dq;
-        if (newton_pair || j < nlocal) heat[j] -= dq;
-      }
-    }
-    if (newton_pair) comm->reverse_comm(this);
-  }
-
+  // the conducted heat of the step was tallied by the pair loop (request_conduction);
+  // in the setup (conduct = 0) only the dissipation of the first half kick counts
+  const double *heat = (conduct && lambda > 0.0) ? pair->heat_atom : nullptr;
   const double *ediss = pair->ediss_atom;
   for (int i = 0; i < nlocal; i++)
-    if (mask[i] & groupbit) temperature[i] += (ediss[i] + heat[i]) / (cv * rmass[i]);
+    if (mask[i] & groupbit)
+      temperature[i] += (ediss[i] + (heat ? heat[i] : 0.0)) / (cv * rmass[i]);
 
   comm->forward_comm(this);
 }
@@ -249,18 +218,7 @@ void FixDM2Heat::unpack_forward_comm(int n, int first, double *buf)
   for (int i = 0; i < n; i++) atom->temperature[first + i] = buf[i];
 }
 
-int FixDM2Heat::pack_reverse_comm(int n, int first, double *buf)
-{
-  for (int i = 0; i < n; i++) buf[i] = heat[first + i];
-  return n;
-}
-
-void FixDM2Heat::unpack_reverse_comm(int n, int *list, double *buf)
-{
-  for (int i = 0; i < n; i++) heat[list[i]] += buf[i];
-}
-
 double FixDM2Heat::memory_usage()
 {
-  return (double) nmax * sizeof(double);
+  return 0.0;    // the conducted heat is the pair style's per-atom array
 }

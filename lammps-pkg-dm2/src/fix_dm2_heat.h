@@ -31,8 +31,6 @@ class FixDM2Heat : public Fix {
   double compute_scalar() override;
   int pack_forward_comm(int, int *, double *, int, int *) override;
   void unpack_forward_comm(int, int, double *) override;
-  int pack_reverse_comm(int, int, double *) override;
-  void unpack_reverse_comm(int, int *, double *) override;
   double memory_usage() override;
 
   double thermal_energy();    // sum of cv M (T - tref) over the group, all ranks
@@ -40,8 +38,6 @@ class FixDM2Heat : public Fix {
  private:
   double cv, lambda, tref;
   int conduction;
-  int nmax;
-  double *heat;    // heat conducted into each element in the step
   class PairDM2 *pair;
 
   void update_temperature(int conduct);

@@ -42,7 +42,7 @@ PairDM2::PairDM2(LAMMPS *lmp) : Pair(lmp)
   centroidstressflag = CENTROID_NOTAVAIL;
   beyond_contact = 1;                 // links are kept beyond contact distance
   nondefault_history_transfer = 1;    // link flag and plastic values are not negated
-  comm_reverse = 2 + 9;    // dissipation, links, and the stress when requested
+  comm_reverse = 3 + 9;    // dissipation, links, conducted heat, and the stress when requested
 
   single_extra = 1;
   svector = new double[single_extra];
@@ -57,7 +57,9 @@ PairDM2::PairDM2(LAMMPS *lmp) : Pair(lmp)
   gb_used = 0;
   ntp1 = 0;
   nmax = 0;
-  ediss_atom = nlink_atom = nullptr;
+  ediss_atom = nlink_atom = heat_atom = nullptr;
+  cond_lambda = 0.0;
+  cond_groupbit = 0;
   sigma_atom = nullptr;
   stress_step = -1;
   stress_flag = reverse_stress = 0;
@@ -95,6 +97,7 @@ PairDM2::~PairDM2()
   }
   memory->destroy(ediss_atom);
   memory->destroy(nlink_atom);
+  memory->destroy(heat_atom);
   memory->destroy(sigma_atom);
 }
 
@@ -122,6 +125,8 @@ void PairDM2::grow_peratom()
     memory->destroy(nlink_atom);
     memory->create(ediss_atom, nmax, "pair:ediss_atom");
     memory->create(nlink_atom, nmax, "pair:nlink_atom");
+    memory->destroy(heat_atom);
+    memory->create(heat_atom, nmax, "pair:heat_atom");
     if (sigma_atom) {
       memory->destroy(sigma_atom);
       memory->create(sigma_atom, nmax, 9, "pair:sigma_atom");
@@ -142,7 +147,7 @@ void PairDM2::compute(int eflag, int vflag)
   const int newton_pair = force->newton_pair;
   const int nclear = newton_pair ? nall : nlocal;
   if (peratom_flag)
-    for (int i = 0; i < nclear; i++) ediss_atom[i] = nlink_atom[i] = 0.0;
+    for (int i = 0; i < nclear; i++) ediss_atom[i] = nlink_atom[i] = heat_atom[i] = 0.0;
 
   // Eq. (1) on the steps a per-atom virial is tallied (a dump or compute asked)
   const int dostress = stress_flag && vflag_atom;
@@ -172,7 +177,9 @@ void PairDM2::compute(int eflag, int vflag)
   pvector[0] = ediss_cum;
   pvector[1] = nbreak_cum;
   pvector[2] = nlink_cum;
-  pvector[3] = nlinks_now;
+  // the links now are counted on the steps energy is tallied, the steps compute pair
+  // reads pvector on (the cumulative values are kept up to date every step)
+  if (evflag) pvector[3] = nlinks_now;
 }
 
 /* ----------------------------------------------------------------------
@@ -189,7 +196,7 @@ void PairDM2::compute(int eflag, int vflag)
 
 template <int HN> double PairDM2::dispatch(int dostress)
 {
-  const int extra = peratom_flag || dostress;
+  const int extra = peratom_flag || dostress || cond_lambda > 0.0;
   if (evflag) {
     if (force->newton_pair) return extra ? eval<1, 1, HN, 1>(dostress) : eval<1, 1, HN, 0>(0);
     return extra ? eval<1, 0, HN, 1>(dostress) : eval<1, 0, HN, 0>(0);
@@ -253,12 +260,12 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
   double **x = atom->x;
   double **v = atom->v;
   double **f = atom->f;
-  const double *temperature = atom->temperature_flag ? atom->temperature : nullptr;
   // molecule IDs only matter when grain-boundary coefficients differ from the interior's
   const tagint *mol = (atom->molecule_flag && gb_used) ? atom->molecule : nullptr;
   const int *type = atom->type;
   const int nlocal = atom->nlocal;
   const int doatom = EXTRA && peratom_flag;
+  const int cond = EXTRA && cond_lambda > 0.0;
   const double dt = update->dt;
   const double halfdt = 0.5 * dt;
   const int eflag = eflag_either;
@@ -269,7 +276,8 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
   int **firstneigh = list->firstneigh;
   int **firsttouch = fix_history->firstflag;
   double **firsthist = fix_history->firstvalue;
-  const Coeffs *table = coeff_table.data();
+  if (fast_table.size() != coeff_table.size()) build_fast_table();
+  const FastCoeff *ftable = fast_table.data();
   double nlinks_now = 0.0, ediss_sum = 0.0;
 
   for (int ii = 0; ii < inum; ii++) {
@@ -281,7 +289,7 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
     double *allhist = firsthist[i];
     const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
     const double vxi = v[i][0], vyi = v[i][1], vzi = v[i][2];
-    const Coeffs *crow = table + 2 * itype * ntp1;
+    const FastCoeff *frow = ftable + 2 * itype * ntp1;
     const double *csq = contactsq[itype];
     const tagint moli = mol ? mol[i] : 0;
     double fxi = 0.0, fyi = 0.0, fzi = 0.0;
@@ -300,32 +308,28 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
       if (!touch[jj] && link == 0.0 && rsq > csq[jtype]) continue;
 
       const int gb = (mol && moli != mol[j]) ? 1 : 0;
-      const Coeffs &c = crow[2 * jtype + gb];
+      const FastCoeff &fc = frow[2 * jtype + gb];
 
-      if (c.central_only) {
+      if (fc.ok) {
         // the square root and the reciprocal of r^2 run side by side; 1/r = r / r^2
         // needs no second division after the root
         const double r = sqrt(rsq);
         const double rsqinv = 1.0 / rsq;
         const bool linked = link > 0.5;
         // inside the state: rmin < r <= r0 unlinked; linked rmin < r <= rmax, no plastic
-        // stretch (zero for unlinked pairs), below the yield force: without a temperature
-        // dependence that is r <= rs (the tensile force grows up to rs <= xpeak r0)
-        const double rhi = linked ? c.rfast : c.r0;
-        if ((r > c.rmin) & (r <= rhi) & (hist[S_DPL] == 0.0)) {
+        // stretch (zero for unlinked pairs), below the yield force: r <= min(rmax, rs)
+        // (the tensile force grows up to rs <= xpeak r0)
+        const double rhi = linked ? fc.rhi : fc.r0;
+        if ((r > fc.rmin) & (r <= rhi) & (hist[S_DPL] == 0.0)) {
           const double rinv = r * rsqinv;
-          const double q = c.r0 * rinv;
-          const double fc = c.m1n2 ? c.fpre * q * q * (q - 1.0)
-                                   : c.fpre * (pow(q, c.n + 1.0) - pow(q, c.m + 1.0));
-          bool ok = true;
-          if (c.tmelt > 0.0 && linked && fc < 0.0)
-            ok = -fc <= yield_force(c, 0.5 * (temperature[i] + temperature[j]));
-          if (ok) {
+          const double q = fc.r0 * rinv;
+          const double fcen = fc.fpre * q * q * (q - 1.0);
+          {
             const double dvx = v[j][0] - vxi;
             const double dvy = v[j][1] - vyi;
             const double dvz = v[j][2] - vzi;
             const double vn = (dvx * dx + dvy * dy + dvz * dz) * rinv;
-            const double fdn = c.cn * vn;
+            const double fdn = fc.cn * vn;
             const double fdr = fdn * rinv;
             const double fdx = fdr * dx, fdy = fdr * dy, fdz = fdr * dz;
             // damping work of the previous step's second half kick and this one's first
@@ -336,7 +340,7 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
             hist[S_FDX + 2] = fdz;
             if (!touch[jj]) touch[jj] = 1;
 
-            const double fr = (fdn - fc) * rinv;
+            const double fr = (fdn - fcen) * rinv;
             const double fx = fr * dx, fy = fr * dy, fz = fr * dz;
             fxi += fx;
             fyi += fy;
@@ -349,7 +353,7 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
             }
             const double factor = jown ? 1.0 : 0.5;
             ediss_sum += factor * ed;
-            if (linked) nlinks_now += factor;
+            if (EVFLAG && linked) nlinks_now += factor;    // read on energy steps only
             if (doatom) {
               ediss_atom[i] += 0.5 * ed;
               if (linked) nlink_atom[i] += 1.0;
@@ -358,9 +362,10 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
                 if (linked) nlink_atom[j] += 1.0;
               }
             }
+            if (EXTRA && cond) conduct(i, j, jown, rinv);
             if (EVFLAG) {
               double epot = 0.0;
-              if (eflag) epot = c.m1n2 ? c.alpha * (1.0 - q) * (1.0 - q) : central_energy(c, r);
+              if (eflag) epot = fc.alpha * (1.0 - q) * (1.0 - q);
               ev_tally_xyz(i, j, nlocal, NEWTON_PAIR, epot, 0.0, fx, fy, fz, -dx, -dy, -dz);
             }
             if (EXTRA && dostress) {
@@ -373,6 +378,7 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
       }
 
       double fpair[3];
+      const Coeffs &c = coeff_table[index(itype, jtype, gb)];
       if (pair_general(i, j, gb, c, rsq, dx, dy, dz, hist, touch[jj], fpair, nlinks_now,
                        ediss_sum, dostress)) {
         fxi += fpair[0];
@@ -386,6 +392,28 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
   }
   ediss_cum += ediss_sum;
   return nlinks_now;
+}
+
+/* ----------------------------------------------------------------------
+   the values the inline loop needs, per type pair and interior/grain boundary;
+   ok = 0 sends every pair of the set to the general law: tangential forces,
+   a temperature-dependent yield, powers other than m = 1, n = 2
+------------------------------------------------------------------------- */
+
+void PairDM2::build_fast_table()
+{
+  fast_table.assign(coeff_table.size(), FastCoeff());
+  for (size_t k = 0; k < coeff_table.size(); ++k) {
+    const Coeffs &c = coeff_table[k];
+    FastCoeff &f = fast_table[k];
+    f.ok = (c.alpha > 0.0 && c.central_only && c.m1n2 && c.tmelt <= 0.0) ? 1 : 0;
+    f.rmin = c.rmin;
+    f.rhi = c.rfast;
+    f.r0 = c.r0;
+    f.fpre = c.fpre;
+    f.cn = c.cn;
+    f.alpha = c.alpha;
+  }
 }
 
 /* ----------------------------------------------------------------------
@@ -465,6 +493,7 @@ int PairDM2::pair_general(int i, int j, int gb, const Coeffs &c, double rsq, dou
     }
   }
   if (!out.active) return 0;
+  if (cond_lambda > 0.0) conduct(i, j, jown, 1.0 / s.r);
 
   double **f = atom->f;
   double **torque = atom->torque;
@@ -650,6 +679,8 @@ void PairDM2::init_style()
           error->all(FLERR, "Pair style dm2 tmelt needs a per-atom temperature: use "
                             "fix property/atom temperature ghost yes (or fix dm2/heat)");
       }
+
+  fast_table.clear();    // coefficients may have changed: rebuilt at the next compute
 
   // a plain half list out to the cutoff; every pair in it may keep history
   neighbor->add_request(this, NeighConst::REQ_DEFAULT);
@@ -927,6 +958,7 @@ void *PairDM2::extract(const char *str, int &dim)
   dim = 1;
   if (strcmp(str, "ediss_atom") == 0) return (void *) ediss_atom;
   if (strcmp(str, "nlink_atom") == 0) return (void *) nlink_atom;
+  if (strcmp(str, "heat_atom") == 0) return (void *) heat_atom;
   return nullptr;
 }
 
@@ -940,6 +972,7 @@ int PairDM2::pack_reverse_comm(int n, int first, double *buf)
     if (reverse_peratom) {
       buf[m++] = ediss_atom[i];
       buf[m++] = nlink_atom[i];
+      buf[m++] = heat_atom[i];
     }
     if (reverse_stress)
       for (int k = 0; k < 9; ++k) buf[m++] = sigma_atom[i][k];
@@ -955,10 +988,29 @@ void PairDM2::unpack_reverse_comm(int n, int *list, double *buf)
     if (reverse_peratom) {
       ediss_atom[j] += buf[m++];
       nlink_atom[j] += buf[m++];
+      heat_atom[j] += buf[m++];
     }
     if (reverse_stress)
       for (int k = 0; k < 9; ++k) sigma_atom[j][k] += buf[m++];
   }
+}
+
+/* ----------------------------------------------------------------------
+   Eq. (13) for fix dm2/heat: heat lambda (T_j - T_i) / r A dt from j into i
+   over a linked or contacting pair of elements of the fix's group,
+   A = d x 1 (2D), pi d^2 / 4 (3D), d = R_i + R_j
+------------------------------------------------------------------------- */
+
+void PairDM2::conduct(int i, int j, int jown, double rinv)
+{
+  const int *mask = atom->mask;
+  if (!(mask[i] & cond_groupbit) || !(mask[j] & cond_groupbit)) return;
+  const double *temperature = atom->temperature;
+  const double d = atom->radius[i] + atom->radius[j];
+  const double area = domain->dimension == 3 ? MY_PI4 * d * d : d;
+  const double dq = cond_lambda * (temperature[j] - temperature[i]) * rinv * area * update->dt;
+  heat_atom[i] += dq;
+  if (jown) heat_atom[j] -= dq;
 }
 
 /* ----------------------------------------------------------------------

@@ -53,6 +53,14 @@ class PairDM2 : public Pair {
   // the per-element dissipation and link count are tallied only while a consumer
   // (fix dm2/heat, compute dm2/atom) asked for them
   void request_peratom(int flag) { peratom_flag = flag; }
+  // conduction of fix dm2/heat, tallied in the pair loop: heat_atom[i] = heat conducted
+  // into element i in the step (owned atoms, after the reverse communication); lambda 0: off
+  double *heat_atom;
+  void request_conduction(double lambda, int groupbit)
+  {
+    cond_lambda = lambda;
+    cond_groupbit = groupbit;
+  }
 
   // broken-bond events recorded since the last call of take_events()
   struct BreakEvent {
@@ -81,6 +89,13 @@ class PairDM2 : public Pair {
   int linkinit_done;       // the initial links were made (kept in restarts)
   int gb_used;             // a gb/ keyword was given for some type pair
 
+  // what the inline loop of eval() reads, one cache line per coefficient set
+  struct alignas(64) FastCoeff {
+    double rmin = 0.0, rhi = 0.0, r0 = 0.0, fpre = 0.0, cn = 0.0, alpha = 0.0;
+    int ok = 0;
+  };
+  std::vector<FastCoeff> fast_table;    // built from coeff_table at the first compute
+  void build_fast_table();
   std::vector<DM2::Coeffs> coeff_table;    // [(ntypes+1)^2][2]: interior, grain boundary
   int ntp1;    // ntypes + 1, stride of coeff_table
   int index(int i, int j, int gb) const { return 2 * (i * ntp1 + j) + gb; }
@@ -95,6 +110,9 @@ class PairDM2 : public Pair {
   int record_events_flag;
   int stress_flag;
   int peratom_flag;
+  double cond_lambda;
+  int cond_groupbit;
+  void conduct(int i, int j, int jown, double rinv);
   int reverse_peratom;    // 1 while a reverse communication carries dissipation and links
   int reverse_stress;    // 1 while a reverse communication carries the stress
   std::vector<BreakEvent> event_list;
