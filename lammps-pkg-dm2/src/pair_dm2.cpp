@@ -52,6 +52,7 @@ PairDM2::PairDM2(LAMMPS *lmp) : Pair(lmp)
 
   cut_global = 0.0;
   rlink = 0.0;
+  fastpath = 1;
   contactsq = nullptr;
   linkinit_pending = linkinit_done = 0;
   gb_used = 0;
@@ -158,7 +159,7 @@ void PairDM2::compute(int eflag, int vflag)
   // the setup of a run (and the initial links) through the general law for every pair;
   // the steps of a run through the loop with the inline common case
   double nlinks_now = 0.0;
-  if (update->setupflag || linkinit_pending) nlinks_now = eval_general(dostress);
+  if (!fastpath || update->setupflag || linkinit_pending) nlinks_now = eval_general(dostress);
   else if (nhist == NHIST_CENTRAL) nlinks_now = dispatch<NHIST_CENTRAL>(dostress);
   else nlinks_now = dispatch<NHIST>(dostress);
 
@@ -260,6 +261,9 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
   double **x = atom->x;
   double **v = atom->v;
   double **f = atom->f;
+  double **omega = atom->omega;
+  double **torque = atom->torque;
+  const double *radius = atom->radius;
   // molecule IDs only matter when grain-boundary coefficients differ from the interior's
   const tagint *mol = (atom->molecule_flag && gb_used) ? atom->molecule : nullptr;
   const int *type = atom->type;
@@ -293,6 +297,8 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
     const double *csq = contactsq[itype];
     const tagint moli = mol ? mol[i] : 0;
     double fxi = 0.0, fyi = 0.0, fzi = 0.0;
+    double txi = 0.0, tyi = 0.0, tzi = 0.0;
+    const double wix = omega[i][0], wiy = omega[i][1], wiz = omega[i][2];
 
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj] & NEIGHMASK;
@@ -375,6 +381,115 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
             continue;
           }
         }
+      } else if (HN == NHIST && fc.full && link > 0.5) {
+        // a link of the full model (shear resistance, tangential damping) that stays
+        // elastic: rmin < r <= min(rmax, rs), no plastic stretch, the shear spring below
+        // its yield strain after this step's increment. Same steps as the general law;
+        // the history is written only once the pair is known to stay in this state.
+        const double r = sqrt(rsq);
+        if ((r > fc.rmin) & (r <= fc.rhi) & (hist[H_DPL] == 0.0)) {
+          const double rsqinv = 1.0 / rsq;
+          const double rinv = r * rsqinv;
+          const double nx = dx * rinv, ny = dy * rinv, nz = dz * rinv;
+          const double radi = radius[i], radj = radius[j];
+          const double rsum = radi + radj;
+          const double qi = rsum > 0.0 ? r * radi / rsum : 0.5 * r;
+          const double qj = r - qi;
+          const double *wj = omega[j];
+          const double wx = qj * wj[0] + qi * wix, wy = qj * wj[1] + qi * wiy,
+                       wz = qj * wj[2] + qi * wiz;
+          const double dvx = v[j][0] - vxi, dvy = v[j][1] - vyi, dvz = v[j][2] - vzi;
+          // velocity of j relative to i at the contact point, Eq. (6)
+          const double vsx = dvx - (wy * nz - wz * ny);
+          const double vsy = dvy - (wz * nx - wx * nz);
+          const double vsz = dvz - (wx * ny - wy * nx);
+          const double vnn = vsx * nx + vsy * ny + vsz * nz;
+          const double vtx = vsx - vnn * nx, vty = vsy - vnn * ny, vtz = vsz - vnn * nz;
+          // the shear spring turned into the present tangent plane, length kept, plus
+          // this step's tangential motion
+          double tx = hist[H_DTX], ty = hist[H_DTY], tz = hist[H_DTZ];
+          const double mag2 = tx * tx + ty * ty + tz * tz;
+          if (mag2 > 0.0) {
+            const double proj = tx * nx + ty * ny + tz * nz;
+            tx -= proj * nx;
+            ty -= proj * ny;
+            tz -= proj * nz;
+            const double m2 = tx * tx + ty * ty + tz * tz;
+            const double scale = m2 > 0.0 ? sqrt(mag2 / m2) : 0.0;
+            tx *= scale;
+            ty *= scale;
+            tz *= scale;
+          }
+          tx += vtx * dt;
+          ty += vty * dt;
+          tz += vtz * dt;
+          const double lim = fc.gammay * r;
+          if (fc.gammay < 0.0 || tx * tx + ty * ty + tz * tz <= lim * lim) {
+            const double q = fc.r0 * rinv;
+            const double fcen = fc.fpre * q * q * (q - 1.0);
+            const double fdn = fc.cn * vnn;
+            const double fdx = fdn * nx + fc.ct * vtx, fdy = fdn * ny + fc.ct * vty,
+                         fdz = fdn * nz + fc.ct * vtz;
+            // damping work of the previous step's second half kick (at the contact point:
+            // the previous damping force had a tangential part) and this one's first
+            const double ed = halfdt *
+                (hist[H_FDX] * vsx + hist[H_FDY] * vsy + hist[H_FDZ] * vsz +
+                 fdx * vsx + fdy * vsy + fdz * vsz);
+            hist[H_DTX] = tx;
+            hist[H_DTY] = ty;
+            hist[H_DTZ] = tz;
+            hist[H_FDX] = fdx;
+            hist[H_FDY] = fdy;
+            hist[H_FDZ] = fdz;
+            if (!touch[jj]) touch[jj] = 1;
+
+            const double ftx = fc.ct * vtx + fc.kt * tx, fty = fc.ct * vty + fc.kt * ty,
+                         ftz = fc.ct * vtz + fc.kt * tz;
+            const double fnorm = fdn - fcen;
+            const double fx = fnorm * nx + ftx, fy = fnorm * ny + fty, fz = fnorm * nz + ftz;
+            const double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz,
+                         cz = nx * fty - ny * ftx;
+            fxi += fx;
+            fyi += fy;
+            fzi += fz;
+            txi += qi * cx;
+            tyi += qi * cy;
+            tzi += qi * cz;
+            const int jown = NEWTON_PAIR || j < nlocal;
+            if (jown) {
+              f[j][0] -= fx;
+              f[j][1] -= fy;
+              f[j][2] -= fz;
+              torque[j][0] += qj * cx;
+              torque[j][1] += qj * cy;
+              torque[j][2] += qj * cz;
+            }
+            const double factor = jown ? 1.0 : 0.5;
+            ediss_sum += factor * ed;
+            if (EVFLAG) nlinks_now += factor;
+            if (doatom) {
+              ediss_atom[i] += 0.5 * ed;
+              nlink_atom[i] += 1.0;
+              if (jown) {
+                ediss_atom[j] += 0.5 * ed;
+                nlink_atom[j] += 1.0;
+              }
+            }
+            if (EXTRA && cond) conduct(i, j, jown, rinv);
+            if (EVFLAG) {
+              double epot = 0.0;
+              if (eflag)
+                epot = fc.alpha * (1.0 - q) * (1.0 - q) +
+                    0.5 * fc.kt * (tx * tx + ty * ty + tz * tz);
+              ev_tally_xyz(i, j, nlocal, NEWTON_PAIR, epot, 0.0, fx, fy, fz, -dx, -dy, -dz);
+            }
+            if (EXTRA && dostress) {
+              const double del[3] = {dx, dy, dz}, fij[3] = {fx, fy, fz};
+              tally_stress(i, j, nlocal, NEWTON_PAIR, domain->dimension == 3, del, fij);
+            }
+            continue;
+          }
+        }
       }
 
       double fpair[3];
@@ -389,6 +504,11 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
     f[i][0] += fxi;
     f[i][1] += fyi;
     f[i][2] += fzi;
+    if (HN == NHIST) {
+      torque[i][0] += txi;
+      torque[i][1] += tyi;
+      torque[i][2] += tzi;
+    }
   }
   ediss_cum += ediss_sum;
   return nlinks_now;
@@ -406,7 +526,14 @@ void PairDM2::build_fast_table()
   for (size_t k = 0; k < coeff_table.size(); ++k) {
     const Coeffs &c = coeff_table[k];
     FastCoeff &f = fast_table[k];
-    f.ok = (c.alpha > 0.0 && c.central_only && c.m1n2 && c.tmelt <= 0.0) ? 1 : 0;
+    const bool simple = c.alpha > 0.0 && c.m1n2 && c.tmelt <= 0.0;
+    f.ok = (simple && c.central_only) ? 1 : 0;
+    // links of the full model: shear spring on (kt > 0); the tangential damping of the
+    // last step enters the damping work at the contact point, as the general law has it
+    f.full = (simple && !c.central_only && c.kt > 0.0 && c.ct > 0.0) ? 1 : 0;
+    f.ct = c.ct;
+    f.kt = c.kt;
+    f.gammay = c.gammay;
     f.rmin = c.rmin;
     f.rhi = c.rfast;
     f.r0 = c.r0;
@@ -530,6 +657,7 @@ void PairDM2::settings(int narg, char **arg)
 {
   if (narg < 1) utils::missing_cmd_args(FLERR, "pair_style dm2", error);
   cut_global = utils::numeric(FLERR, arg[0], false, lmp);
+  fastpath = 1;
   if (cut_global <= 0.0)
     error->all(FLERR, "Pair style dm2 cutoff must be > 0, got {}", arg[0]);
 
@@ -551,8 +679,13 @@ void PairDM2::settings(int narg, char **arg)
         linkinit_pending = 1;
       }
       iarg += 2;
+    } else if (strcmp(arg[iarg], "fastpath") == 0) {
+      if (iarg + 2 > narg) utils::missing_cmd_args(FLERR, "pair_style dm2 fastpath", error);
+      fastpath = utils::logical(FLERR, arg[iarg + 1], false, lmp);
+      iarg += 2;
     } else {
-      error->all(FLERR, "Unknown pair_style dm2 keyword {}: allowed is link/init", arg[iarg]);
+      error->all(FLERR, "Unknown pair_style dm2 keyword {}: allowed are link/init and fastpath",
+                 arg[iarg]);
     }
   }
 

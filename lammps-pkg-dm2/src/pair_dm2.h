@@ -84,15 +84,18 @@ class PairDM2 : public Pair {
  protected:
   double cut_global;
   double rlink;
+  int fastpath;    // 1: the inline loop for the common states; 0: the general law for all
   double **contactsq;    // r0^2 of each type pair: unlinked pairs interact only inside
   int linkinit_pending;    // link/init requested and not yet applied
   int linkinit_done;       // the initial links were made (kept in restarts)
   int gb_used;             // a gb/ keyword was given for some type pair
 
-  // what the inline loop of eval() reads, one cache line per coefficient set
+  // what the inline loop of eval() reads, per coefficient set
   struct alignas(64) FastCoeff {
     double rmin = 0.0, rhi = 0.0, r0 = 0.0, fpre = 0.0, cn = 0.0, alpha = 0.0;
-    int ok = 0;
+    double ct = 0.0, kt = 0.0, gammay = -1.0;
+    int ok = 0;      // no tangential forces: the paper's model
+    int full = 0;    // links with shear spring and tangential damping
   };
   std::vector<FastCoeff> fast_table;    // built from coeff_table at the first compute
   void build_fast_table();
