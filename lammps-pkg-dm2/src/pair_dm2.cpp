@@ -160,8 +160,13 @@ void PairDM2::compute(int eflag, int vflag)
   // the steps of a run through the loop with the inline common case
   double nlinks_now = 0.0;
   if (!fastpath || update->setupflag || linkinit_pending) nlinks_now = eval_general(dostress);
-  else if (nhist == NHIST_CENTRAL) nlinks_now = dispatch<NHIST_CENTRAL>(dostress);
-  else nlinks_now = dispatch<NHIST>(dostress);
+  else if (planar()) {
+    if (nhist == NHIST_CENTRAL) nlinks_now = dispatch<NHIST_CENTRAL, true>(dostress);
+    else nlinks_now = dispatch<NHIST, true>(dostress);
+  } else {
+    if (nhist == NHIST_CENTRAL) nlinks_now = dispatch<NHIST_CENTRAL, false>(dostress);
+    else nlinks_now = dispatch<NHIST, false>(dostress);
+  }
 
   if (newton_pair && (peratom_flag || dostress)) {
     reverse_peratom = peratom_flag;
@@ -195,15 +200,36 @@ void PairDM2::compute(int eflag, int vflag)
    Returns the number of links now (half for pairs with a ghost, newton off).
 ------------------------------------------------------------------------- */
 
-template <int HN> double PairDM2::dispatch(int dostress)
+template <int HN, bool D2> double PairDM2::dispatch(int dostress)
 {
   const int extra = peratom_flag || dostress || cond_lambda > 0.0;
   if (evflag) {
-    if (force->newton_pair) return extra ? eval<1, 1, HN, 1>(dostress) : eval<1, 1, HN, 0>(0);
-    return extra ? eval<1, 0, HN, 1>(dostress) : eval<1, 0, HN, 0>(0);
+    if (force->newton_pair)
+      return extra ? eval<1, 1, HN, 1, D2>(dostress) : eval<1, 1, HN, 0, D2>(0);
+    return extra ? eval<1, 0, HN, 1, D2>(dostress) : eval<1, 0, HN, 0, D2>(0);
   }
-  if (force->newton_pair) return extra ? eval<0, 1, HN, 1>(dostress) : eval<0, 1, HN, 0>(0);
-  return extra ? eval<0, 0, HN, 1>(dostress) : eval<0, 0, HN, 0>(0);
+  if (force->newton_pair)
+    return extra ? eval<0, 1, HN, 1, D2>(dostress) : eval<0, 1, HN, 0, D2>(0);
+  return extra ? eval<0, 0, HN, 1, D2>(dostress) : eval<0, 0, HN, 0, D2>(0);
+}
+
+/* ----------------------------------------------------------------------
+   a 2D run whose elements all lie in one plane and move in it (no z velocity,
+   spin about z only), on this rank including ghosts: the loop can leave the
+   z components out (they are zero and stay zero). Checked every step.
+------------------------------------------------------------------------- */
+
+int PairDM2::planar() const
+{
+  if (domain->dimension != 2) return 0;
+  const int nall = atom->nlocal + atom->nghost;
+  if (nall == 0) return 1;
+  double **x = atom->x, **v = atom->v, **omega = atom->omega;
+  const double z0 = x[0][2];
+  int flat = 1;
+  for (int i = 0; i < nall; i++)
+    flat &= (x[i][2] == z0) & (v[i][2] == 0.0) & (omega[i][0] == 0.0) & (omega[i][1] == 0.0);
+  return flat;
 }
 
 double PairDM2::eval_general(int dostress)
@@ -251,7 +277,18 @@ double PairDM2::eval_general(int dostress)
   return nlinks_now;
 }
 
-template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(int dostress)
+namespace {
+// sums and products of the z components vanish in a planar 2D system (D2): left out
+template <bool D2> inline double dot3(double ax, double ay, double az, double bx, double by,
+                                      double bz)
+{
+  if constexpr (D2) return ax * bx + ay * by;
+  else return ax * bx + ay * by + az * bz;
+}
+}    // namespace
+
+template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA, bool D2>
+double PairDM2::eval(int dostress)
 {
   // history slots of the layout in use (HN = NHIST: full, NHIST_CENTRAL: compact)
   constexpr int S_LINK = H_LINK;
@@ -264,12 +301,16 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
   double **omega = atom->omega;
   double **torque = atom->torque;
   const double *radius = atom->radius;
+  const double *temperature = atom->temperature;    // read only where tmelt > 0
   // molecule IDs only matter when grain-boundary coefficients differ from the interior's
   const tagint *mol = (atom->molecule_flag && gb_used) ? atom->molecule : nullptr;
   const int *type = atom->type;
   const int nlocal = atom->nlocal;
   const int doatom = EXTRA && peratom_flag;
   const int cond = EXTRA && cond_lambda > 0.0;
+  const int cond_gb = cond_groupbit;
+  const int *mask = atom->mask;
+  const int dim3 = domain->dimension == 3;
   const double dt = update->dt;
   const double halfdt = 0.5 * dt;
   const int eflag = eflag_either;
@@ -305,8 +346,8 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
       double *hist = &allhist[HN * jj];
       const double dx = x[j][0] - xi;
       const double dy = x[j][1] - yi;
-      const double dz = x[j][2] - zi;
-      const double rsq = dx * dx + dy * dy + dz * dz;
+      const double dz = D2 ? 0.0 : x[j][2] - zi;
+      const double rsq = dot3<D2>(dx, dy, dz, dx, dy, dz);
       const int jtype = type[j];
 
       const double link = hist[S_LINK];
@@ -316,7 +357,7 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
       const int gb = (mol && moli != mol[j]) ? 1 : 0;
       const FastCoeff &fc = frow[2 * jtype + gb];
 
-      if (fc.ok) {
+      if (HN == NHIST_CENTRAL && fc.ok) {
         // the square root and the reciprocal of r^2 run side by side; 1/r = r / r^2
         // needs no second division after the root
         const double r = sqrt(rsq);
@@ -330,32 +371,35 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
           const double rinv = r * rsqinv;
           const double q = fc.r0 * rinv;
           const double fcen = fc.fpre * q * q * (q - 1.0);
-          {
+          // a temperature-dependent yield force (tmelt > 0): below it or the general law
+          if (fc.tmelt <= 0.0 || !linked || fcen >= 0.0 ||
+              -fcen <= yield_cap(fc, temperature[i], temperature[j])) {
             const double dvx = v[j][0] - vxi;
             const double dvy = v[j][1] - vyi;
-            const double dvz = v[j][2] - vzi;
-            const double vn = (dvx * dx + dvy * dy + dvz * dz) * rinv;
+            const double dvz = D2 ? 0.0 : v[j][2] - vzi;
+            const double vn = dot3<D2>(dvx, dvy, dvz, dx, dy, dz) * rinv;
             const double fdn = fc.cn * vn;
             const double fdr = fdn * rinv;
             const double fdx = fdr * dx, fdy = fdr * dy, fdz = fdr * dz;
             // damping work of the previous step's second half kick and this one's first
             const double ed = halfdt *
-                (hist[S_FDX] * dvx + hist[S_FDX + 1] * dvy + hist[S_FDX + 2] * dvz + fdn * vn);
+                (dot3<D2>(hist[S_FDX], hist[S_FDX + 1], hist[S_FDX + 2], dvx, dvy, dvz) +
+                 fdn * vn);
             hist[S_FDX] = fdx;
             hist[S_FDX + 1] = fdy;
-            hist[S_FDX + 2] = fdz;
+            if (!D2) hist[S_FDX + 2] = fdz;    // stays 0 in a planar system
             if (!touch[jj]) touch[jj] = 1;
 
             const double fr = (fdn - fcen) * rinv;
             const double fx = fr * dx, fy = fr * dy, fz = fr * dz;
             fxi += fx;
             fyi += fy;
-            fzi += fz;
+            if (!D2) fzi += fz;
             const int jown = NEWTON_PAIR || j < nlocal;
             if (jown) {
               f[j][0] -= fx;
               f[j][1] -= fy;
-              f[j][2] -= fz;
+              if (!D2) f[j][2] -= fz;
             }
             const double factor = jown ? 1.0 : 0.5;
             ediss_sum += factor * ed;
@@ -368,7 +412,13 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
                 if (linked) nlink_atom[j] += 1.0;
               }
             }
-            if (EXTRA && cond) conduct(i, j, jown, rinv);
+            if (EXTRA && cond && (mask[i] & cond_gb) && (mask[j] & cond_gb)) {
+              const double dsum = radius[i] + radius[j];
+              const double dq = cond_lambda * (temperature[j] - temperature[i]) * rinv * dt *
+                  (dim3 ? MY_PI4 * dsum * dsum : dsum);
+              heat_atom[i] += dq;
+              if (jown) heat_atom[j] -= dq;
+            }
             if (EVFLAG) {
               double epot = 0.0;
               if (eflag) epot = fc.alpha * (1.0 - q) * (1.0 - q);
@@ -396,25 +446,33 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
           const double qi = rsum > 0.0 ? r * radi / rsum : 0.5 * r;
           const double qj = r - qi;
           const double *wj = omega[j];
-          const double wx = qj * wj[0] + qi * wix, wy = qj * wj[1] + qi * wiy,
-                       wz = qj * wj[2] + qi * wiz;
-          const double dvx = v[j][0] - vxi, dvy = v[j][1] - vyi, dvz = v[j][2] - vzi;
-          // velocity of j relative to i at the contact point, Eq. (6)
-          const double vsx = dvx - (wy * nz - wz * ny);
-          const double vsy = dvy - (wz * nx - wx * nz);
-          const double vsz = dvz - (wx * ny - wy * nx);
-          const double vnn = vsx * nx + vsy * ny + vsz * nz;
+          const double dvx = v[j][0] - vxi, dvy = v[j][1] - vyi;
+          // velocity of j relative to i at the contact point, Eq. (6): v_j - v_i - w x n
+          // with w = qj w_j + qi w_i (in a planar system w and w x n have one component)
+          double vsx, vsy, vsz = 0.0;
+          if constexpr (D2) {
+            const double wz = qj * wj[2] + qi * wiz;
+            vsx = dvx + wz * ny;
+            vsy = dvy - wz * nx;
+          } else {
+            const double wx = qj * wj[0] + qi * wix, wy = qj * wj[1] + qi * wiy,
+                         wz = qj * wj[2] + qi * wiz;
+            vsx = dvx - (wy * nz - wz * ny);
+            vsy = dvy - (wz * nx - wx * nz);
+            vsz = v[j][2] - vzi - (wx * ny - wy * nx);
+          }
+          const double vnn = dot3<D2>(vsx, vsy, vsz, nx, ny, nz);
           const double vtx = vsx - vnn * nx, vty = vsy - vnn * ny, vtz = vsz - vnn * nz;
           // the shear spring turned into the present tangent plane, length kept, plus
           // this step's tangential motion
-          double tx = hist[H_DTX], ty = hist[H_DTY], tz = hist[H_DTZ];
-          const double mag2 = tx * tx + ty * ty + tz * tz;
+          double tx = hist[H_DTX], ty = hist[H_DTY], tz = D2 ? 0.0 : hist[H_DTZ];
+          const double mag2 = dot3<D2>(tx, ty, tz, tx, ty, tz);
           if (mag2 > 0.0) {
-            const double proj = tx * nx + ty * ny + tz * nz;
+            const double proj = dot3<D2>(tx, ty, tz, nx, ny, nz);
             tx -= proj * nx;
             ty -= proj * ny;
             tz -= proj * nz;
-            const double m2 = tx * tx + ty * ty + tz * tz;
+            const double m2 = dot3<D2>(tx, ty, tz, tx, ty, tz);
             const double scale = m2 > 0.0 ? sqrt(mag2 / m2) : 0.0;
             tx *= scale;
             ty *= scale;
@@ -424,23 +482,28 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
           ty += vty * dt;
           tz += vtz * dt;
           const double lim = fc.gammay * r;
-          if (fc.gammay < 0.0 || tx * tx + ty * ty + tz * tz <= lim * lim) {
-            const double q = fc.r0 * rinv;
-            const double fcen = fc.fpre * q * q * (q - 1.0);
+          const double q = fc.r0 * rinv;
+          const double fcen = fc.fpre * q * q * (q - 1.0);
+          const double t2 = dot3<D2>(tx, ty, tz, tx, ty, tz);
+          if ((fc.gammay < 0.0 || t2 <= lim * lim) &&
+              (fc.tmelt <= 0.0 || fcen >= 0.0 ||
+               -fcen <= yield_cap(fc, temperature[i], temperature[j]))) {
             const double fdn = fc.cn * vnn;
             const double fdx = fdn * nx + fc.ct * vtx, fdy = fdn * ny + fc.ct * vty,
                          fdz = fdn * nz + fc.ct * vtz;
             // damping work of the previous step's second half kick (at the contact point:
             // the previous damping force had a tangential part) and this one's first
             const double ed = halfdt *
-                (hist[H_FDX] * vsx + hist[H_FDY] * vsy + hist[H_FDZ] * vsz +
-                 fdx * vsx + fdy * vsy + fdz * vsz);
+                (dot3<D2>(hist[H_FDX], hist[H_FDY], hist[H_FDZ], vsx, vsy, vsz) +
+                 dot3<D2>(fdx, fdy, fdz, vsx, vsy, vsz));
             hist[H_DTX] = tx;
             hist[H_DTY] = ty;
-            hist[H_DTZ] = tz;
             hist[H_FDX] = fdx;
             hist[H_FDY] = fdy;
-            hist[H_FDZ] = fdz;
+            if (!D2) {    // they stay 0 in a planar system
+              hist[H_DTZ] = tz;
+              hist[H_FDZ] = fdz;
+            }
             if (!touch[jj]) touch[jj] = 1;
 
             const double ftx = fc.ct * vtx + fc.kt * tx, fty = fc.ct * vty + fc.kt * ty,
@@ -451,18 +514,22 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
                          cz = nx * fty - ny * ftx;
             fxi += fx;
             fyi += fy;
-            fzi += fz;
-            txi += qi * cx;
-            tyi += qi * cy;
             tzi += qi * cz;
+            if (!D2) {
+              fzi += fz;
+              txi += qi * cx;
+              tyi += qi * cy;
+            }
             const int jown = NEWTON_PAIR || j < nlocal;
             if (jown) {
               f[j][0] -= fx;
               f[j][1] -= fy;
-              f[j][2] -= fz;
-              torque[j][0] += qj * cx;
-              torque[j][1] += qj * cy;
               torque[j][2] += qj * cz;
+              if (!D2) {
+                f[j][2] -= fz;
+                torque[j][0] += qj * cx;
+                torque[j][1] += qj * cy;
+              }
             }
             const double factor = jown ? 1.0 : 0.5;
             ediss_sum += factor * ed;
@@ -475,12 +542,17 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
                 nlink_atom[j] += 1.0;
               }
             }
-            if (EXTRA && cond) conduct(i, j, jown, rinv);
+            if (EXTRA && cond && (mask[i] & cond_gb) && (mask[j] & cond_gb)) {
+              const double dsum = radius[i] + radius[j];
+              const double dq = cond_lambda * (temperature[j] - temperature[i]) * rinv * dt *
+                  (dim3 ? MY_PI4 * dsum * dsum : dsum);
+              heat_atom[i] += dq;
+              if (jown) heat_atom[j] -= dq;
+            }
             if (EVFLAG) {
               double epot = 0.0;
               if (eflag)
-                epot = fc.alpha * (1.0 - q) * (1.0 - q) +
-                    0.5 * fc.kt * (tx * tx + ty * ty + tz * tz);
+                epot = fc.alpha * (1.0 - q) * (1.0 - q) + 0.5 * fc.kt * t2;
               ev_tally_xyz(i, j, nlocal, NEWTON_PAIR, epot, 0.0, fx, fy, fz, -dx, -dy, -dz);
             }
             if (EXTRA && dostress) {
@@ -526,7 +598,7 @@ void PairDM2::build_fast_table()
   for (size_t k = 0; k < coeff_table.size(); ++k) {
     const Coeffs &c = coeff_table[k];
     FastCoeff &f = fast_table[k];
-    const bool simple = c.alpha > 0.0 && c.m1n2 && c.tmelt <= 0.0;
+    const bool simple = c.alpha > 0.0 && c.m1n2;
     f.ok = (simple && c.central_only) ? 1 : 0;
     // links of the full model: shear spring on (kt > 0); the tangential damping of the
     // last step enters the damping work at the contact point, as the general law has it
@@ -534,6 +606,8 @@ void PairDM2::build_fast_table()
     f.ct = c.ct;
     f.kt = c.kt;
     f.gammay = c.gammay;
+    f.tmelt = c.tmelt;
+    f.fys = c.fys;
     f.rmin = c.rmin;
     f.rhi = c.rfast;
     f.r0 = c.r0;

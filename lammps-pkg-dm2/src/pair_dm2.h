@@ -93,11 +93,18 @@ class PairDM2 : public Pair {
   // what the inline loop of eval() reads, per coefficient set
   struct alignas(64) FastCoeff {
     double rmin = 0.0, rhi = 0.0, r0 = 0.0, fpre = 0.0, cn = 0.0, alpha = 0.0;
-    double ct = 0.0, kt = 0.0, gammay = -1.0;
+    double ct = 0.0, kt = 0.0, gammay = -1.0, tmelt = 0.0, fys = 0.0;
     int ok = 0;      // no tangential forces: the paper's model
     int full = 0;    // links with shear spring and tangential damping
   };
   std::vector<FastCoeff> fast_table;    // built from coeff_table at the first compute
+  // the tension yield force of a link at the mean temperature of its elements (tmelt > 0),
+  // as DM2::yield_force()
+  static double yield_cap(const FastCoeff &c, double ti, double tj)
+  {
+    const double frac = 1.0 - 0.5 * (ti + tj) / c.tmelt;
+    return frac > 0.0 ? c.fys * frac : 0.0;
+  }
   void build_fast_table();
   std::vector<DM2::Coeffs> coeff_table;    // [(ntypes+1)^2][2]: interior, grain boundary
   int ntp1;    // ntypes + 1, stride of coeff_table
@@ -124,8 +131,9 @@ class PairDM2 : public Pair {
   void grow_peratom();
   void check_timestep();
   void tally_stress(int, int, int, int, int, const double *, const double *);
-  template <int HN> double dispatch(int dostress);
-  template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double eval(int dostress);
+  template <int HN, bool D2> double dispatch(int dostress);
+  template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA, bool D2> double eval(int dostress);
+  int planar() const;
   double eval_general(int dostress);
   int pair_general(int i, int j, int gb, const DM2::Coeffs &c, double rsq, double dx, double dy,
                    double dz, double *hist, int &touch, double *fi, double &nlinks_now,
