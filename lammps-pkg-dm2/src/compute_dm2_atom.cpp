@@ -36,7 +36,7 @@ void ComputeDM2Atom::init()
 {
   pair = dynamic_cast<PairDM2 *>(force->pair_match("dm2", 1, 0));
   if (!pair) error->all(FLERR, "Compute dm2/atom requires pair style dm2");
-  pair->request_peratom(1);
+  pair->request_peratom(PairDM2::PERATOM_DISS | PairDM2::PERATOM_LINKS);
 }
 
 /* ---------------------------------------------------------------------- */

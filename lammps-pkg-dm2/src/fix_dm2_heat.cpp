@@ -95,7 +95,7 @@ void FixDM2Heat::init()
     error->all(FLERR, "Fix dm2/heat requires atom attributes rmass and radius (atom_style sphere)");
   pair = dynamic_cast<PairDM2 *>(force->pair_match("dm2", 1, 0));
   if (!pair) error->all(FLERR, "Fix dm2/heat requires pair style dm2");
-  pair->request_peratom(1);
+  pair->request_peratom(PairDM2::PERATOM_DISS);
   pair->request_conduction(conduction ? lambda : 0.0, groupbit);
 
   // explicit conduction is stable while dt z g / (cv M) < 1 (Gershgorin bound

@@ -307,8 +307,10 @@ double PairDM2::eval(int dostress)
   const int *type = atom->type;
   const int nlocal = atom->nlocal;
   const int doatom = EXTRA && peratom_flag;
+  const int dolinks = EXTRA && (peratom_flag & PERATOM_LINKS);
   const int cond = EXTRA && cond_lambda > 0.0;
   const int cond_gb = cond_groupbit;
+  const int cond_all = cond_groupbit == 1;    // group all: no mask test
   const int *mask = atom->mask;
   const int dim3 = domain->dimension == 3;
   const double dt = update->dt;
@@ -406,13 +408,13 @@ double PairDM2::eval(int dostress)
             if (EVFLAG && linked) nlinks_now += factor;    // read on energy steps only
             if (doatom) {
               ediss_atom[i] += 0.5 * ed;
-              if (linked) nlink_atom[i] += 1.0;
-              if (jown) {
-                ediss_atom[j] += 0.5 * ed;
-                if (linked) nlink_atom[j] += 1.0;
+              if (jown) ediss_atom[j] += 0.5 * ed;
+              if (dolinks && linked) {
+                nlink_atom[i] += 1.0;
+                if (jown) nlink_atom[j] += 1.0;
               }
             }
-            if (EXTRA && cond && (mask[i] & cond_gb) && (mask[j] & cond_gb)) {
+            if (EXTRA && cond && (cond_all || ((mask[i] & cond_gb) && (mask[j] & cond_gb)))) {
               const double dsum = radius[i] + radius[j];
               const double dq = cond_lambda * (temperature[j] - temperature[i]) * rinv * dt *
                   (dim3 ? MY_PI4 * dsum * dsum : dsum);
@@ -443,7 +445,8 @@ double PairDM2::eval(int dostress)
           const double nx = dx * rinv, ny = dy * rinv, nz = dz * rinv;
           const double radi = radius[i], radj = radius[j];
           const double rsum = radi + radj;
-          const double qi = rsum > 0.0 ? r * radi / rsum : 0.5 * r;
+          // contact point at r R_i / (R_i + R_j): the middle for equal radii
+          const double qi = radi == radj ? 0.5 * r : (rsum > 0.0 ? r * radi / rsum : 0.5 * r);
           const double qj = r - qi;
           const double *wj = omega[j];
           const double dvx = v[j][0] - vxi, dvy = v[j][1] - vyi;
@@ -536,13 +539,13 @@ double PairDM2::eval(int dostress)
             if (EVFLAG) nlinks_now += factor;
             if (doatom) {
               ediss_atom[i] += 0.5 * ed;
-              nlink_atom[i] += 1.0;
-              if (jown) {
-                ediss_atom[j] += 0.5 * ed;
-                nlink_atom[j] += 1.0;
+              if (jown) ediss_atom[j] += 0.5 * ed;
+              if (dolinks) {
+                nlink_atom[i] += 1.0;
+                if (jown) nlink_atom[j] += 1.0;
               }
             }
-            if (EXTRA && cond && (mask[i] & cond_gb) && (mask[j] & cond_gb)) {
+            if (EXTRA && cond && (cond_all || ((mask[i] & cond_gb) && (mask[j] & cond_gb)))) {
               const double dsum = radius[i] + radius[j];
               const double dq = cond_lambda * (temperature[j] - temperature[i]) * rinv * dt *
                   (dim3 ? MY_PI4 * dsum * dsum : dsum);
@@ -608,6 +611,7 @@ void PairDM2::build_fast_table()
     f.gammay = c.gammay;
     f.tmelt = c.tmelt;
     f.fys = c.fys;
+    f.tmelt_inv = c.tmelt > 0.0 ? 1.0 / c.tmelt : 0.0;
     f.rmin = c.rmin;
     f.rhi = c.rfast;
     f.r0 = c.r0;

@@ -52,7 +52,9 @@ class PairDM2 : public Pair {
   void request_stress(int flag) { stress_flag = flag; }
   // the per-element dissipation and link count are tallied only while a consumer
   // (fix dm2/heat, compute dm2/atom) asked for them
-  void request_peratom(int flag) { peratom_flag = flag; }
+  // PERATOM_DISS: ediss_atom, PERATOM_LINKS: nlink_atom as well (requests accumulate)
+  enum { PERATOM_DISS = 1, PERATOM_LINKS = 2 };
+  void request_peratom(int flag) { peratom_flag |= flag; }
   // conduction of fix dm2/heat, tallied in the pair loop: heat_atom[i] = heat conducted
   // into element i in the step (owned atoms, after the reverse communication); lambda 0: off
   double *heat_atom;
@@ -93,7 +95,7 @@ class PairDM2 : public Pair {
   // what the inline loop of eval() reads, per coefficient set
   struct alignas(64) FastCoeff {
     double rmin = 0.0, rhi = 0.0, r0 = 0.0, fpre = 0.0, cn = 0.0, alpha = 0.0;
-    double ct = 0.0, kt = 0.0, gammay = -1.0, tmelt = 0.0, fys = 0.0;
+    double ct = 0.0, kt = 0.0, gammay = -1.0, tmelt = 0.0, fys = 0.0, tmelt_inv = 0.0;
     int ok = 0;      // no tangential forces: the paper's model
     int full = 0;    // links with shear spring and tangential damping
   };
@@ -102,7 +104,7 @@ class PairDM2 : public Pair {
   // as DM2::yield_force()
   static double yield_cap(const FastCoeff &c, double ti, double tj)
   {
-    const double frac = 1.0 - 0.5 * (ti + tj) / c.tmelt;
+    const double frac = 1.0 - 0.5 * (ti + tj) * c.tmelt_inv;
     return frac > 0.0 ? c.fys * frac : 0.0;
   }
   void build_fast_table();
