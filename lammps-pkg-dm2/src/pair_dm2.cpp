@@ -42,7 +42,7 @@ PairDM2::PairDM2(LAMMPS *lmp) : Pair(lmp)
   centroidstressflag = CENTROID_NOTAVAIL;
   beyond_contact = 1;                 // links are kept beyond contact distance
   nondefault_history_transfer = 1;    // link flag and plastic values are not negated
-  comm_reverse = 2 + 9;    // dissipation, links, and the stress when requested
+  comm_reverse = 3 + 9;    // dissipation, links, conducted heat, and the stress when requested
 
   single_extra = 1;
   svector = new double[single_extra];
@@ -52,12 +52,15 @@ PairDM2::PairDM2(LAMMPS *lmp) : Pair(lmp)
 
   cut_global = 0.0;
   rlink = 0.0;
+  fastpath = 1;
   contactsq = nullptr;
   linkinit_pending = linkinit_done = 0;
   gb_used = 0;
   ntp1 = 0;
   nmax = 0;
-  ediss_atom = nlink_atom = nullptr;
+  ediss_atom = nlink_atom = heat_atom = nullptr;
+  cond_lambda = 0.0;
+  cond_groupbit = 0;
   sigma_atom = nullptr;
   stress_step = -1;
   stress_flag = reverse_stress = 0;
@@ -95,6 +98,7 @@ PairDM2::~PairDM2()
   }
   memory->destroy(ediss_atom);
   memory->destroy(nlink_atom);
+  memory->destroy(heat_atom);
   memory->destroy(sigma_atom);
 }
 
@@ -122,6 +126,8 @@ void PairDM2::grow_peratom()
     memory->destroy(nlink_atom);
     memory->create(ediss_atom, nmax, "pair:ediss_atom");
     memory->create(nlink_atom, nmax, "pair:nlink_atom");
+    memory->destroy(heat_atom);
+    memory->create(heat_atom, nmax, "pair:heat_atom");
     if (sigma_atom) {
       memory->destroy(sigma_atom);
       memory->create(sigma_atom, nmax, 9, "pair:sigma_atom");
@@ -142,7 +148,7 @@ void PairDM2::compute(int eflag, int vflag)
   const int newton_pair = force->newton_pair;
   const int nclear = newton_pair ? nall : nlocal;
   if (peratom_flag)
-    for (int i = 0; i < nclear; i++) ediss_atom[i] = nlink_atom[i] = 0.0;
+    for (int i = 0; i < nclear; i++) ediss_atom[i] = nlink_atom[i] = heat_atom[i] = 0.0;
 
   // Eq. (1) on the steps a per-atom virial is tallied (a dump or compute asked)
   const int dostress = stress_flag && vflag_atom;
@@ -153,9 +159,14 @@ void PairDM2::compute(int eflag, int vflag)
   // the setup of a run (and the initial links) through the general law for every pair;
   // the steps of a run through the loop with the inline common case
   double nlinks_now = 0.0;
-  if (update->setupflag || linkinit_pending) nlinks_now = eval_general(dostress);
-  else if (nhist == NHIST_CENTRAL) nlinks_now = dispatch<NHIST_CENTRAL>(dostress);
-  else nlinks_now = dispatch<NHIST>(dostress);
+  if (!fastpath || update->setupflag || linkinit_pending) nlinks_now = eval_general(dostress);
+  else if (planar()) {
+    if (nhist == NHIST_CENTRAL) nlinks_now = dispatch<NHIST_CENTRAL, true>(dostress);
+    else nlinks_now = dispatch<NHIST, true>(dostress);
+  } else {
+    if (nhist == NHIST_CENTRAL) nlinks_now = dispatch<NHIST_CENTRAL, false>(dostress);
+    else nlinks_now = dispatch<NHIST, false>(dostress);
+  }
 
   if (newton_pair && (peratom_flag || dostress)) {
     reverse_peratom = peratom_flag;
@@ -172,7 +183,9 @@ void PairDM2::compute(int eflag, int vflag)
   pvector[0] = ediss_cum;
   pvector[1] = nbreak_cum;
   pvector[2] = nlink_cum;
-  pvector[3] = nlinks_now;
+  // the links now are counted on the steps energy is tallied, the steps compute pair
+  // reads pvector on (the cumulative values are kept up to date every step)
+  if (evflag) pvector[3] = nlinks_now;
 }
 
 /* ----------------------------------------------------------------------
@@ -187,15 +200,36 @@ void PairDM2::compute(int eflag, int vflag)
    Returns the number of links now (half for pairs with a ghost, newton off).
 ------------------------------------------------------------------------- */
 
-template <int HN> double PairDM2::dispatch(int dostress)
+template <int HN, bool D2> double PairDM2::dispatch(int dostress)
 {
-  const int extra = peratom_flag || dostress;
+  const int extra = peratom_flag || dostress || cond_lambda > 0.0;
   if (evflag) {
-    if (force->newton_pair) return extra ? eval<1, 1, HN, 1>(dostress) : eval<1, 1, HN, 0>(0);
-    return extra ? eval<1, 0, HN, 1>(dostress) : eval<1, 0, HN, 0>(0);
+    if (force->newton_pair)
+      return extra ? eval<1, 1, HN, 1, D2>(dostress) : eval<1, 1, HN, 0, D2>(0);
+    return extra ? eval<1, 0, HN, 1, D2>(dostress) : eval<1, 0, HN, 0, D2>(0);
   }
-  if (force->newton_pair) return extra ? eval<0, 1, HN, 1>(dostress) : eval<0, 1, HN, 0>(0);
-  return extra ? eval<0, 0, HN, 1>(dostress) : eval<0, 0, HN, 0>(0);
+  if (force->newton_pair)
+    return extra ? eval<0, 1, HN, 1, D2>(dostress) : eval<0, 1, HN, 0, D2>(0);
+  return extra ? eval<0, 0, HN, 1, D2>(dostress) : eval<0, 0, HN, 0, D2>(0);
+}
+
+/* ----------------------------------------------------------------------
+   a 2D run whose elements all lie in one plane and move in it (no z velocity,
+   spin about z only), on this rank including ghosts: the loop can leave the
+   z components out (they are zero and stay zero). Checked every step.
+------------------------------------------------------------------------- */
+
+int PairDM2::planar() const
+{
+  if (domain->dimension != 2) return 0;
+  const int nall = atom->nlocal + atom->nghost;
+  if (nall == 0) return 1;
+  double **x = atom->x, **v = atom->v, **omega = atom->omega;
+  const double z0 = x[0][2];
+  int flat = 1;
+  for (int i = 0; i < nall; i++)
+    flat &= (x[i][2] == z0) & (v[i][2] == 0.0) & (omega[i][0] == 0.0) & (omega[i][1] == 0.0);
+  return flat;
 }
 
 double PairDM2::eval_general(int dostress)
@@ -243,7 +277,18 @@ double PairDM2::eval_general(int dostress)
   return nlinks_now;
 }
 
-template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(int dostress)
+namespace {
+// sums and products of the z components vanish in a planar 2D system (D2): left out
+template <bool D2> inline double dot3(double ax, double ay, double az, double bx, double by,
+                                      double bz)
+{
+  if constexpr (D2) return ax * bx + ay * by;
+  else return ax * bx + ay * by + az * bz;
+}
+}    // namespace
+
+template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA, bool D2>
+double PairDM2::eval(int dostress)
 {
   // history slots of the layout in use (HN = NHIST: full, NHIST_CENTRAL: compact)
   constexpr int S_LINK = H_LINK;
@@ -253,12 +298,21 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
   double **x = atom->x;
   double **v = atom->v;
   double **f = atom->f;
-  const double *temperature = atom->temperature_flag ? atom->temperature : nullptr;
+  double **omega = atom->omega;
+  double **torque = atom->torque;
+  const double *radius = atom->radius;
+  const double *temperature = atom->temperature;    // read only where tmelt > 0
   // molecule IDs only matter when grain-boundary coefficients differ from the interior's
   const tagint *mol = (atom->molecule_flag && gb_used) ? atom->molecule : nullptr;
   const int *type = atom->type;
   const int nlocal = atom->nlocal;
   const int doatom = EXTRA && peratom_flag;
+  const int dolinks = EXTRA && (peratom_flag & PERATOM_LINKS);
+  const int cond = EXTRA && cond_lambda > 0.0;
+  const int cond_gb = cond_groupbit;
+  const int cond_all = cond_groupbit == 1;    // group all: no mask test
+  const int *mask = atom->mask;
+  const int dim3 = domain->dimension == 3;
   const double dt = update->dt;
   const double halfdt = 0.5 * dt;
   const int eflag = eflag_either;
@@ -269,7 +323,8 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
   int **firstneigh = list->firstneigh;
   int **firsttouch = fix_history->firstflag;
   double **firsthist = fix_history->firstvalue;
-  const Coeffs *table = coeff_table.data();
+  if (fast_table.size() != coeff_table.size()) build_fast_table();
+  const FastCoeff *ftable = fast_table.data();
   double nlinks_now = 0.0, ediss_sum = 0.0;
 
   for (int ii = 0; ii < inum; ii++) {
@@ -281,18 +336,20 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
     double *allhist = firsthist[i];
     const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
     const double vxi = v[i][0], vyi = v[i][1], vzi = v[i][2];
-    const Coeffs *crow = table + 2 * itype * ntp1;
+    const FastCoeff *frow = ftable + 2 * itype * ntp1;
     const double *csq = contactsq[itype];
     const tagint moli = mol ? mol[i] : 0;
     double fxi = 0.0, fyi = 0.0, fzi = 0.0;
+    double txi = 0.0, tyi = 0.0, tzi = 0.0;
+    const double wix = omega[i][0], wiy = omega[i][1], wiz = omega[i][2];
 
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj] & NEIGHMASK;
       double *hist = &allhist[HN * jj];
       const double dx = x[j][0] - xi;
       const double dy = x[j][1] - yi;
-      const double dz = x[j][2] - zi;
-      const double rsq = dx * dx + dy * dy + dz * dz;
+      const double dz = D2 ? 0.0 : x[j][2] - zi;
+      const double rsq = dot3<D2>(dx, dy, dz, dx, dy, dz);
       const int jtype = type[j];
 
       const double link = hist[S_LINK];
@@ -300,67 +357,205 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
       if (!touch[jj] && link == 0.0 && rsq > csq[jtype]) continue;
 
       const int gb = (mol && moli != mol[j]) ? 1 : 0;
-      const Coeffs &c = crow[2 * jtype + gb];
+      const FastCoeff &fc = frow[2 * jtype + gb];
 
-      if (c.central_only) {
+      if (HN == NHIST_CENTRAL && fc.ok) {
         // the square root and the reciprocal of r^2 run side by side; 1/r = r / r^2
         // needs no second division after the root
         const double r = sqrt(rsq);
         const double rsqinv = 1.0 / rsq;
         const bool linked = link > 0.5;
         // inside the state: rmin < r <= r0 unlinked; linked rmin < r <= rmax, no plastic
-        // stretch (zero for unlinked pairs), below the yield force: without a temperature
-        // dependence that is r <= rs (the tensile force grows up to rs <= xpeak r0)
-        const double rhi = linked ? c.rfast : c.r0;
-        if ((r > c.rmin) & (r <= rhi) & (hist[S_DPL] == 0.0)) {
+        // stretch (zero for unlinked pairs), below the yield force: r <= min(rmax, rs)
+        // (the tensile force grows up to rs <= xpeak r0)
+        const double rhi = linked ? fc.rhi : fc.r0;
+        if ((r > fc.rmin) & (r <= rhi) & (hist[S_DPL] == 0.0)) {
           const double rinv = r * rsqinv;
-          const double q = c.r0 * rinv;
-          const double fc = c.m1n2 ? c.fpre * q * q * (q - 1.0)
-                                   : c.fpre * (pow(q, c.n + 1.0) - pow(q, c.m + 1.0));
-          bool ok = true;
-          if (c.tmelt > 0.0 && linked && fc < 0.0)
-            ok = -fc <= yield_force(c, 0.5 * (temperature[i] + temperature[j]));
-          if (ok) {
+          const double q = fc.r0 * rinv;
+          const double fcen = fc.fpre * q * q * (q - 1.0);
+          // a temperature-dependent yield force (tmelt > 0): below it or the general law
+          if (fc.tmelt <= 0.0 || !linked || fcen >= 0.0 ||
+              -fcen <= yield_cap(fc, temperature[i], temperature[j])) {
             const double dvx = v[j][0] - vxi;
             const double dvy = v[j][1] - vyi;
-            const double dvz = v[j][2] - vzi;
-            const double vn = (dvx * dx + dvy * dy + dvz * dz) * rinv;
-            const double fdn = c.cn * vn;
+            const double dvz = D2 ? 0.0 : v[j][2] - vzi;
+            const double vn = dot3<D2>(dvx, dvy, dvz, dx, dy, dz) * rinv;
+            const double fdn = fc.cn * vn;
             const double fdr = fdn * rinv;
             const double fdx = fdr * dx, fdy = fdr * dy, fdz = fdr * dz;
             // damping work of the previous step's second half kick and this one's first
             const double ed = halfdt *
-                (hist[S_FDX] * dvx + hist[S_FDX + 1] * dvy + hist[S_FDX + 2] * dvz + fdn * vn);
+                (dot3<D2>(hist[S_FDX], hist[S_FDX + 1], hist[S_FDX + 2], dvx, dvy, dvz) +
+                 fdn * vn);
             hist[S_FDX] = fdx;
             hist[S_FDX + 1] = fdy;
-            hist[S_FDX + 2] = fdz;
+            if (!D2) hist[S_FDX + 2] = fdz;    // stays 0 in a planar system
             if (!touch[jj]) touch[jj] = 1;
 
-            const double fr = (fdn - fc) * rinv;
+            const double fr = (fdn - fcen) * rinv;
             const double fx = fr * dx, fy = fr * dy, fz = fr * dz;
             fxi += fx;
             fyi += fy;
-            fzi += fz;
+            if (!D2) fzi += fz;
             const int jown = NEWTON_PAIR || j < nlocal;
             if (jown) {
               f[j][0] -= fx;
               f[j][1] -= fy;
-              f[j][2] -= fz;
+              if (!D2) f[j][2] -= fz;
             }
             const double factor = jown ? 1.0 : 0.5;
             ediss_sum += factor * ed;
-            if (linked) nlinks_now += factor;
+            if (EVFLAG && linked) nlinks_now += factor;    // read on energy steps only
             if (doatom) {
               ediss_atom[i] += 0.5 * ed;
-              if (linked) nlink_atom[i] += 1.0;
-              if (jown) {
-                ediss_atom[j] += 0.5 * ed;
-                if (linked) nlink_atom[j] += 1.0;
+              if (jown) ediss_atom[j] += 0.5 * ed;
+              if (dolinks && linked) {
+                nlink_atom[i] += 1.0;
+                if (jown) nlink_atom[j] += 1.0;
               }
+            }
+            if (EXTRA && cond && (cond_all || ((mask[i] & cond_gb) && (mask[j] & cond_gb)))) {
+              const double dsum = radius[i] + radius[j];
+              const double dq = cond_lambda * (temperature[j] - temperature[i]) * rinv * dt *
+                  (dim3 ? MY_PI4 * dsum * dsum : dsum);
+              heat_atom[i] += dq;
+              if (jown) heat_atom[j] -= dq;
             }
             if (EVFLAG) {
               double epot = 0.0;
-              if (eflag) epot = c.m1n2 ? c.alpha * (1.0 - q) * (1.0 - q) : central_energy(c, r);
+              if (eflag) epot = fc.alpha * (1.0 - q) * (1.0 - q);
+              ev_tally_xyz(i, j, nlocal, NEWTON_PAIR, epot, 0.0, fx, fy, fz, -dx, -dy, -dz);
+            }
+            if (EXTRA && dostress) {
+              const double del[3] = {dx, dy, dz}, fij[3] = {fx, fy, fz};
+              tally_stress(i, j, nlocal, NEWTON_PAIR, domain->dimension == 3, del, fij);
+            }
+            continue;
+          }
+        }
+      } else if (HN == NHIST && fc.full && link > 0.5) {
+        // a link of the full model (shear resistance, tangential damping) that stays
+        // elastic: rmin < r <= min(rmax, rs), no plastic stretch, the shear spring below
+        // its yield strain after this step's increment. Same steps as the general law;
+        // the history is written only once the pair is known to stay in this state.
+        const double r = sqrt(rsq);
+        if ((r > fc.rmin) & (r <= fc.rhi) & (hist[H_DPL] == 0.0)) {
+          const double rsqinv = 1.0 / rsq;
+          const double rinv = r * rsqinv;
+          const double nx = dx * rinv, ny = dy * rinv, nz = dz * rinv;
+          const double radi = radius[i], radj = radius[j];
+          const double rsum = radi + radj;
+          // contact point at r R_i / (R_i + R_j): the middle for equal radii
+          const double qi = radi == radj ? 0.5 * r : (rsum > 0.0 ? r * radi / rsum : 0.5 * r);
+          const double qj = r - qi;
+          const double *wj = omega[j];
+          const double dvx = v[j][0] - vxi, dvy = v[j][1] - vyi;
+          // velocity of j relative to i at the contact point, Eq. (6): v_j - v_i - w x n
+          // with w = qj w_j + qi w_i (in a planar system w and w x n have one component)
+          double vsx, vsy, vsz = 0.0;
+          if constexpr (D2) {
+            const double wz = qj * wj[2] + qi * wiz;
+            vsx = dvx + wz * ny;
+            vsy = dvy - wz * nx;
+          } else {
+            const double wx = qj * wj[0] + qi * wix, wy = qj * wj[1] + qi * wiy,
+                         wz = qj * wj[2] + qi * wiz;
+            vsx = dvx - (wy * nz - wz * ny);
+            vsy = dvy - (wz * nx - wx * nz);
+            vsz = v[j][2] - vzi - (wx * ny - wy * nx);
+          }
+          const double vnn = dot3<D2>(vsx, vsy, vsz, nx, ny, nz);
+          const double vtx = vsx - vnn * nx, vty = vsy - vnn * ny, vtz = vsz - vnn * nz;
+          // the shear spring turned into the present tangent plane, length kept, plus
+          // this step's tangential motion
+          double tx = hist[H_DTX], ty = hist[H_DTY], tz = D2 ? 0.0 : hist[H_DTZ];
+          const double mag2 = dot3<D2>(tx, ty, tz, tx, ty, tz);
+          if (mag2 > 0.0) {
+            const double proj = dot3<D2>(tx, ty, tz, nx, ny, nz);
+            tx -= proj * nx;
+            ty -= proj * ny;
+            tz -= proj * nz;
+            const double m2 = dot3<D2>(tx, ty, tz, tx, ty, tz);
+            const double scale = m2 > 0.0 ? sqrt(mag2 / m2) : 0.0;
+            tx *= scale;
+            ty *= scale;
+            tz *= scale;
+          }
+          tx += vtx * dt;
+          ty += vty * dt;
+          tz += vtz * dt;
+          const double lim = fc.gammay * r;
+          const double q = fc.r0 * rinv;
+          const double fcen = fc.fpre * q * q * (q - 1.0);
+          const double t2 = dot3<D2>(tx, ty, tz, tx, ty, tz);
+          if ((fc.gammay < 0.0 || t2 <= lim * lim) &&
+              (fc.tmelt <= 0.0 || fcen >= 0.0 ||
+               -fcen <= yield_cap(fc, temperature[i], temperature[j]))) {
+            const double fdn = fc.cn * vnn;
+            const double fdx = fdn * nx + fc.ct * vtx, fdy = fdn * ny + fc.ct * vty,
+                         fdz = fdn * nz + fc.ct * vtz;
+            // damping work of the previous step's second half kick (at the contact point:
+            // the previous damping force had a tangential part) and this one's first
+            const double ed = halfdt *
+                (dot3<D2>(hist[H_FDX], hist[H_FDY], hist[H_FDZ], vsx, vsy, vsz) +
+                 dot3<D2>(fdx, fdy, fdz, vsx, vsy, vsz));
+            hist[H_DTX] = tx;
+            hist[H_DTY] = ty;
+            hist[H_FDX] = fdx;
+            hist[H_FDY] = fdy;
+            if (!D2) {    // they stay 0 in a planar system
+              hist[H_DTZ] = tz;
+              hist[H_FDZ] = fdz;
+            }
+            if (!touch[jj]) touch[jj] = 1;
+
+            const double ftx = fc.ct * vtx + fc.kt * tx, fty = fc.ct * vty + fc.kt * ty,
+                         ftz = fc.ct * vtz + fc.kt * tz;
+            const double fnorm = fdn - fcen;
+            const double fx = fnorm * nx + ftx, fy = fnorm * ny + fty, fz = fnorm * nz + ftz;
+            const double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz,
+                         cz = nx * fty - ny * ftx;
+            fxi += fx;
+            fyi += fy;
+            tzi += qi * cz;
+            if (!D2) {
+              fzi += fz;
+              txi += qi * cx;
+              tyi += qi * cy;
+            }
+            const int jown = NEWTON_PAIR || j < nlocal;
+            if (jown) {
+              f[j][0] -= fx;
+              f[j][1] -= fy;
+              torque[j][2] += qj * cz;
+              if (!D2) {
+                f[j][2] -= fz;
+                torque[j][0] += qj * cx;
+                torque[j][1] += qj * cy;
+              }
+            }
+            const double factor = jown ? 1.0 : 0.5;
+            ediss_sum += factor * ed;
+            if (EVFLAG) nlinks_now += factor;
+            if (doatom) {
+              ediss_atom[i] += 0.5 * ed;
+              if (jown) ediss_atom[j] += 0.5 * ed;
+              if (dolinks) {
+                nlink_atom[i] += 1.0;
+                if (jown) nlink_atom[j] += 1.0;
+              }
+            }
+            if (EXTRA && cond && (cond_all || ((mask[i] & cond_gb) && (mask[j] & cond_gb)))) {
+              const double dsum = radius[i] + radius[j];
+              const double dq = cond_lambda * (temperature[j] - temperature[i]) * rinv * dt *
+                  (dim3 ? MY_PI4 * dsum * dsum : dsum);
+              heat_atom[i] += dq;
+              if (jown) heat_atom[j] -= dq;
+            }
+            if (EVFLAG) {
+              double epot = 0.0;
+              if (eflag)
+                epot = fc.alpha * (1.0 - q) * (1.0 - q) + 0.5 * fc.kt * t2;
               ev_tally_xyz(i, j, nlocal, NEWTON_PAIR, epot, 0.0, fx, fy, fz, -dx, -dy, -dz);
             }
             if (EXTRA && dostress) {
@@ -373,6 +568,7 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
       }
 
       double fpair[3];
+      const Coeffs &c = coeff_table[index(itype, jtype, gb)];
       if (pair_general(i, j, gb, c, rsq, dx, dy, dz, hist, touch[jj], fpair, nlinks_now,
                        ediss_sum, dostress)) {
         fxi += fpair[0];
@@ -383,9 +579,46 @@ template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double PairDM2::eval(i
     f[i][0] += fxi;
     f[i][1] += fyi;
     f[i][2] += fzi;
+    if (HN == NHIST) {
+      torque[i][0] += txi;
+      torque[i][1] += tyi;
+      torque[i][2] += tzi;
+    }
   }
   ediss_cum += ediss_sum;
   return nlinks_now;
+}
+
+/* ----------------------------------------------------------------------
+   the values the inline loop needs, per type pair and interior/grain boundary;
+   ok = 0 sends every pair of the set to the general law: tangential forces,
+   a temperature-dependent yield, powers other than m = 1, n = 2
+------------------------------------------------------------------------- */
+
+void PairDM2::build_fast_table()
+{
+  fast_table.assign(coeff_table.size(), FastCoeff());
+  for (size_t k = 0; k < coeff_table.size(); ++k) {
+    const Coeffs &c = coeff_table[k];
+    FastCoeff &f = fast_table[k];
+    const bool simple = c.alpha > 0.0 && c.m1n2;
+    f.ok = (simple && c.central_only) ? 1 : 0;
+    // links of the full model: shear spring on (kt > 0); the tangential damping of the
+    // last step enters the damping work at the contact point, as the general law has it
+    f.full = (simple && !c.central_only && c.kt > 0.0 && c.ct > 0.0) ? 1 : 0;
+    f.ct = c.ct;
+    f.kt = c.kt;
+    f.gammay = c.gammay;
+    f.tmelt = c.tmelt;
+    f.fys = c.fys;
+    f.tmelt_inv = c.tmelt > 0.0 ? 1.0 / c.tmelt : 0.0;
+    f.rmin = c.rmin;
+    f.rhi = c.rfast;
+    f.r0 = c.r0;
+    f.fpre = c.fpre;
+    f.cn = c.cn;
+    f.alpha = c.alpha;
+  }
 }
 
 /* ----------------------------------------------------------------------
@@ -465,6 +698,7 @@ int PairDM2::pair_general(int i, int j, int gb, const Coeffs &c, double rsq, dou
     }
   }
   if (!out.active) return 0;
+  if (cond_lambda > 0.0) conduct(i, j, jown, 1.0 / s.r);
 
   double **f = atom->f;
   double **torque = atom->torque;
@@ -501,6 +735,7 @@ void PairDM2::settings(int narg, char **arg)
 {
   if (narg < 1) utils::missing_cmd_args(FLERR, "pair_style dm2", error);
   cut_global = utils::numeric(FLERR, arg[0], false, lmp);
+  fastpath = 1;
   if (cut_global <= 0.0)
     error->all(FLERR, "Pair style dm2 cutoff must be > 0, got {}", arg[0]);
 
@@ -522,8 +757,13 @@ void PairDM2::settings(int narg, char **arg)
         linkinit_pending = 1;
       }
       iarg += 2;
+    } else if (strcmp(arg[iarg], "fastpath") == 0) {
+      if (iarg + 2 > narg) utils::missing_cmd_args(FLERR, "pair_style dm2 fastpath", error);
+      fastpath = utils::logical(FLERR, arg[iarg + 1], false, lmp);
+      iarg += 2;
     } else {
-      error->all(FLERR, "Unknown pair_style dm2 keyword {}: allowed is link/init", arg[iarg]);
+      error->all(FLERR, "Unknown pair_style dm2 keyword {}: allowed are link/init and fastpath",
+                 arg[iarg]);
     }
   }
 
@@ -650,6 +890,8 @@ void PairDM2::init_style()
           error->all(FLERR, "Pair style dm2 tmelt needs a per-atom temperature: use "
                             "fix property/atom temperature ghost yes (or fix dm2/heat)");
       }
+
+  fast_table.clear();    // coefficients may have changed: rebuilt at the next compute
 
   // a plain half list out to the cutoff; every pair in it may keep history
   neighbor->add_request(this, NeighConst::REQ_DEFAULT);
@@ -927,6 +1169,7 @@ void *PairDM2::extract(const char *str, int &dim)
   dim = 1;
   if (strcmp(str, "ediss_atom") == 0) return (void *) ediss_atom;
   if (strcmp(str, "nlink_atom") == 0) return (void *) nlink_atom;
+  if (strcmp(str, "heat_atom") == 0) return (void *) heat_atom;
   return nullptr;
 }
 
@@ -940,6 +1183,7 @@ int PairDM2::pack_reverse_comm(int n, int first, double *buf)
     if (reverse_peratom) {
       buf[m++] = ediss_atom[i];
       buf[m++] = nlink_atom[i];
+      buf[m++] = heat_atom[i];
     }
     if (reverse_stress)
       for (int k = 0; k < 9; ++k) buf[m++] = sigma_atom[i][k];
@@ -955,10 +1199,29 @@ void PairDM2::unpack_reverse_comm(int n, int *list, double *buf)
     if (reverse_peratom) {
       ediss_atom[j] += buf[m++];
       nlink_atom[j] += buf[m++];
+      heat_atom[j] += buf[m++];
     }
     if (reverse_stress)
       for (int k = 0; k < 9; ++k) sigma_atom[j][k] += buf[m++];
   }
+}
+
+/* ----------------------------------------------------------------------
+   Eq. (13) for fix dm2/heat: heat lambda (T_j - T_i) / r A dt from j into i
+   over a linked or contacting pair of elements of the fix's group,
+   A = d x 1 (2D), pi d^2 / 4 (3D), d = R_i + R_j
+------------------------------------------------------------------------- */
+
+void PairDM2::conduct(int i, int j, int jown, double rinv)
+{
+  const int *mask = atom->mask;
+  if (!(mask[i] & cond_groupbit) || !(mask[j] & cond_groupbit)) return;
+  const double *temperature = atom->temperature;
+  const double d = atom->radius[i] + atom->radius[j];
+  const double area = domain->dimension == 3 ? MY_PI4 * d * d : d;
+  const double dq = cond_lambda * (temperature[j] - temperature[i]) * rinv * area * update->dt;
+  heat_atom[i] += dq;
+  if (jown) heat_atom[j] -= dq;
 }
 
 /* ----------------------------------------------------------------------

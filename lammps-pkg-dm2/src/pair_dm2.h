@@ -52,7 +52,17 @@ class PairDM2 : public Pair {
   void request_stress(int flag) { stress_flag = flag; }
   // the per-element dissipation and link count are tallied only while a consumer
   // (fix dm2/heat, compute dm2/atom) asked for them
-  void request_peratom(int flag) { peratom_flag = flag; }
+  // PERATOM_DISS: ediss_atom, PERATOM_LINKS: nlink_atom as well (requests accumulate)
+  enum { PERATOM_DISS = 1, PERATOM_LINKS = 2 };
+  void request_peratom(int flag) { peratom_flag |= flag; }
+  // conduction of fix dm2/heat, tallied in the pair loop: heat_atom[i] = heat conducted
+  // into element i in the step (owned atoms, after the reverse communication); lambda 0: off
+  double *heat_atom;
+  void request_conduction(double lambda, int groupbit)
+  {
+    cond_lambda = lambda;
+    cond_groupbit = groupbit;
+  }
 
   // broken-bond events recorded since the last call of take_events()
   struct BreakEvent {
@@ -76,11 +86,28 @@ class PairDM2 : public Pair {
  protected:
   double cut_global;
   double rlink;
+  int fastpath;    // 1: the inline loop for the common states; 0: the general law for all
   double **contactsq;    // r0^2 of each type pair: unlinked pairs interact only inside
   int linkinit_pending;    // link/init requested and not yet applied
   int linkinit_done;       // the initial links were made (kept in restarts)
   int gb_used;             // a gb/ keyword was given for some type pair
 
+  // what the inline loop of eval() reads, per coefficient set
+  struct alignas(64) FastCoeff {
+    double rmin = 0.0, rhi = 0.0, r0 = 0.0, fpre = 0.0, cn = 0.0, alpha = 0.0;
+    double ct = 0.0, kt = 0.0, gammay = -1.0, tmelt = 0.0, fys = 0.0, tmelt_inv = 0.0;
+    int ok = 0;      // no tangential forces: the paper's model
+    int full = 0;    // links with shear spring and tangential damping
+  };
+  std::vector<FastCoeff> fast_table;    // built from coeff_table at the first compute
+  // the tension yield force of a link at the mean temperature of its elements (tmelt > 0),
+  // as DM2::yield_force()
+  static double yield_cap(const FastCoeff &c, double ti, double tj)
+  {
+    const double frac = 1.0 - 0.5 * (ti + tj) * c.tmelt_inv;
+    return frac > 0.0 ? c.fys * frac : 0.0;
+  }
+  void build_fast_table();
   std::vector<DM2::Coeffs> coeff_table;    // [(ntypes+1)^2][2]: interior, grain boundary
   int ntp1;    // ntypes + 1, stride of coeff_table
   int index(int i, int j, int gb) const { return 2 * (i * ntp1 + j) + gb; }
@@ -95,6 +122,9 @@ class PairDM2 : public Pair {
   int record_events_flag;
   int stress_flag;
   int peratom_flag;
+  double cond_lambda;
+  int cond_groupbit;
+  void conduct(int i, int j, int jown, double rinv);
   int reverse_peratom;    // 1 while a reverse communication carries dissipation and links
   int reverse_stress;    // 1 while a reverse communication carries the stress
   std::vector<BreakEvent> event_list;
@@ -103,8 +133,9 @@ class PairDM2 : public Pair {
   void grow_peratom();
   void check_timestep();
   void tally_stress(int, int, int, int, int, const double *, const double *);
-  template <int HN> double dispatch(int dostress);
-  template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA> double eval(int dostress);
+  template <int HN, bool D2> double dispatch(int dostress);
+  template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA, bool D2> double eval(int dostress);
+  int planar() const;
   double eval_general(int dostress);
   int pair_general(int i, int j, int gb, const DM2::Coeffs &c, double rsq, double dx, double dy,
                    double dz, double *hist, int &touch, double *fi, double &nlinks_now,
