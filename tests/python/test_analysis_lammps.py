@@ -170,7 +170,8 @@ def test_frame_store_gives_the_numbers_of_the_mdanalysis_reader(tiny):
         assert (a.step, a.time, a.box) == (b.step, b.time, b.box)
         for key in ("pos", "vel", "u"):
             assert np.array_equal(getattr(a, key), getattr(b, key)), (i, key)
-        assert set(b.data) == set(ANALYSIS_COLUMNS) & set(a.data)
+        kept = set(ANALYSIS_COLUMNS) & set(a.data) - ({"sxx"} if "press" in a.data else set())
+        assert set(b.data) == (kept if i == 0 else kept - {"mol"})
         for key in b.data:
             assert np.array_equal(a.data[key], b.data[key]), (i, key)
     ra, rb = reference_state(tiny.universe, tiny.params), store.reference(tiny.params)

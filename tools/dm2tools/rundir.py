@@ -331,7 +331,9 @@ class FrameStore:
     elements in id order), for a fraction of the time: numpy parses each frame's text at
     once, the file is decompressed once, and any frame is at hand afterwards (no seek in the
     gzipped text). Only ``id x y vx vy`` and the extra ``columns`` present (default
-    :data:`ANALYSIS_COLUMNS`) are kept: ~16 bytes per element and frame plus 8 per column.
+    :data:`ANALYSIS_COLUMNS`) are kept (``mol`` of the first frame only, ``sxx`` only without
+    ``press``): 16 bytes per element and frame plus 8 per column, 32 for the impact dumps
+    (100 MB for the default 89 m/s run).
 
     ``len(store)``, ``store.steps``, ``store.ids``, ``store.frame(i, params)`` (a
     :class:`Frame`), ``store.reference(params)``. With ``lazy=True`` only the first frame is
@@ -398,7 +400,12 @@ class FrameStore:
         xyz -= lo[None, :]
         self.pos.append(xyz[:, :2].copy())
         self.vel.append(table[:, [col["vx"], col["vy"]]].astype(np.float32))
-        self.data.append({c: table[:, col[c]].copy() for c in columns if c in col})
+        keep = [c for c in columns if c in col]
+        if "press" in keep and "sxx" in keep:
+            keep.remove("sxx")                  # the pressure is there: sxx is not needed
+        if self._steps and "mol" in keep:
+            keep.remove("mol")                  # grains: from the first frame (the reference)
+        self.data.append({c: table[:, col[c]].copy() for c in keep})
         self._steps.append(step)
         self.origins.append(lo)
         self.lengths.append(np.array(bounds[:, 1] - bounds[:, 0], dtype=np.float32))
