@@ -185,3 +185,15 @@ def test_worker_processes_give_the_same_vortices(vortex_run):
     assert list(one.results.count) == list(two.results.count)
     for key, col in one.results.vortices.items():
         assert np.array_equal(col, two.results.vortices[key]), key
+
+
+def test_location_of_a_vortex_over_many_small_grains():
+    """No grain holds 15 % of the elements within r_v (eight grains of 1/8 each): the vortex
+    is over all eight, a 'triple point' or more (it used to count zero grains, a KeyError)."""
+    from dm2tools.analysis.vortices import vortex_location
+
+    pos = hex_lattice(40, 40)
+    ang = np.arctan2(pos[:, 1] - 20e-6, pos[:, 0] - 20e-6)
+    mol = 1 + np.floor((ang + np.pi) / (np.pi / 4)).astype(int) % 8
+    assert vortex_location(pos, mol, (20e-6, 20e-6), 10e-6, WIDTH) == 8
+    assert vortex_location(pos, np.ones(len(pos), int), (20e-6, 20e-6), 10e-6, WIDTH) == 1

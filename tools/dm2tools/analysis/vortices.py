@@ -532,7 +532,8 @@ def measure_vortex(pos, vel, centre, sign, scale, width, dr=0.5e-6, min_radius=0
 
 
 def vortex_location(pos, mol, centre, radius, width, share=0.15):
-    """Number of grains holding at least ``share`` of the elements within ``radius``."""
+    """Number of grains holding at least ``share`` of the elements within ``radius`` (when
+    none does, a vortex over more than 1/share grains, the number of grains within it)."""
     dx = np.mod(pos[:, 0] - centre[0] + 0.5 * width, width) - 0.5 * width
     dy = pos[:, 1] - centre[1]
     r2 = dx * dx + dy * dy
@@ -541,7 +542,8 @@ def vortex_location(pos, mol, centre, radius, width, share=0.15):
         near = np.zeros_like(near)
         near[np.argsort(r2)[:3]] = True
     _, counts = np.unique(mol[near], return_counts=True)
-    return int(np.sum(counts >= share * near.sum()))
+    n = int(np.sum(counts >= share * near.sum()))
+    return n if n else int(len(counts))
 
 
 def find_vortices(pos, vel, x0, width, y0, y1, h=0.5e-6, sigma=0.6e-6, radius=2e-6,
