@@ -114,8 +114,10 @@ endif()
 set(DM2_WARNINGS -Wall -Wextra)
 # The pair loop takes square roots of positive numbers only: no errno bookkeeping around each
 # (GCC and Clang otherwise branch to libm's sqrt to set errno for a negative argument)
+# -fno-semantic-interposition: calls between the plugin's own functions go direct (not through
+# the PLT) and may be inlined.
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  set(DM2_OPT_FLAGS -fno-math-errno)
+  set(DM2_OPT_FLAGS -fno-math-errno -fno-semantic-interposition)
 endif()
 
 ########################################################################################
