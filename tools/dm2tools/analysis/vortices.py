@@ -277,10 +277,12 @@ def _background(p, dx, dy):
 
 
 #: evaluations of the residual after which a vortex fit gives up (counts as not fitted;
-#: scipy's default is 900). On the default 89 m/s run, with 900, the 3687 fits that gave a
-#: vortex needed at most 349 evaluations (two needed more than 200, the median is 18), while
-#: the 1.3 % of fits that reached 900 (none of them converging) took a third of the fitting
-#: time.
+#: scipy's default is 900). On the default 89 m/s run (the dump analysed at 15:48 on
+#: 2026-12-12), with 900: of 30,167 fits, the 3,687 that gave a vortex needed 18 evaluations
+#: (median), 349 at most, while the 1.3 % that ran to 900 (none converging) took a third of
+#: the fitting time; with 500 its metrics are those of 900, exactly. (With 200, two of those
+#: vortices are lost and the vortex medians move by up to 0.16 %, for 14 % fewer
+#: evaluations: not worth it, the machine's own run-to-run spread is larger.)
 MAX_NFEV = 500
 
 #: MINPACK's lmder exit codes that scipy.optimize.least_squares calls a success
@@ -459,7 +461,7 @@ def profile_peak(r, vt, sign, min_count=None, counts=None):
 
 
 def measure_vortex(pos, vel, centre, sign, scale, width, dr=0.5e-6, min_radius=0.5e-6,
-                   min_vtheta=0.0, max_nfev=MAX_NFEV, y_sorted=None):
+                   min_vtheta=0.0, max_nfev=None, y_sorted=None):
     """Fit and profile of one vortex near ``centre`` from element positions and velocities.
 
     ``vel`` in any Galilean frame: the background flow is part of the model, uniform plus a
@@ -503,7 +505,7 @@ def measure_vortex(pos, vel, centre, sign, scale, width, dr=0.5e-6, min_radius=0
     model = _LambOseenFit(dx, dy, u, v, rc0)
     fitted = False
     try:
-        p, res, ok = model.fit(p0, xs, max_nfev=max_nfev)
+        p, res, ok = model.fit(p0, xs, max_nfev=MAX_NFEV if max_nfev is None else max_nfev)
         rc = rc0 * np.exp(p[3])
         total = np.concatenate([u - u.mean(), v - v.mean()])
         r2 = 1.0 - np.sum(res * res) / max(np.sum(total * total), 1e-300)
@@ -548,7 +550,7 @@ def vortex_location(pos, mol, centre, radius, width, share=0.15):
 
 def find_vortices(pos, vel, x0, width, y0, y1, h=0.5e-6, sigma=0.6e-6, radius=2e-6,
                   min_area=None, min_vtheta=0.0, min_radius=0.75e-6, min_fit_r2=0.5,
-                  max_count=200):
+                  max_count=200, max_nfev=None):
     """The vortices of one velocity field (steps 1-4 of the module docstring).
 
     ``pos``, ``vel`` (N, 2) of the elements, ``vel`` in any Galilean frame (Gamma_2 and the fit
@@ -556,7 +558,8 @@ def find_vortices(pos, vel, x0, width, y0, y1, h=0.5e-6, sigma=0.6e-6, radius=2e
     grid spacing and kernel width; ``radius``: of the Gamma disks; cores smaller than
     ``min_area`` (default pi (1 um)^2) are ignored; a vortex counts with v_theta >=
     ``min_vtheta``, r_v >= ``min_radius`` and a fit explaining >= ``min_fit_r2`` of the
-    velocity variance around it; at most ``max_count`` cores (the largest) are fitted.
+    velocity variance around it; at most ``max_count`` cores (the largest) are fitted, each
+    fit with at most ``max_nfev`` evaluations (default :data:`MAX_NFEV`).
     Returns (list of vortex dicts, the gridded field relative to the row-median bulk motion,
     Gamma_2, the bulk (ub, vb) per grid row).
     """
@@ -585,7 +588,7 @@ def find_vortices(pos, vel, x0, width, y0, y1, h=0.5e-6, sigma=0.6e-6, radius=2e
     for a, sign, cx, cy in candidates[:max_count]:
         scale = max(np.sqrt(a / np.pi), min_radius)
         vx = measure_vortex(pos, vel, (cx, cy), sign, scale, width, min_vtheta=min_vtheta,
-                            y_sorted=y_sorted)
+                            max_nfev=max_nfev, y_sorted=y_sorted)
         if vx is None or not vx["fitted"]:
             continue
         if (vx["radius"] < min_radius or not vx["v_theta"] >= min_vtheta
@@ -660,13 +663,14 @@ def default_workers():
 
 
 def frame_vortices(pos, vel, mol, x0, width, y_impact, h, sigma, radius, min_vtheta,
-                   min_radius, wall_margin):
+                   min_radius, wall_margin, max_nfev=None):
     """The vortices of one frame's specimen elements (:func:`find_vortices`), without those
     within ``wall_margin`` of the impact end, each with ``n_grains`` (:func:`vortex_location`).
     What :class:`Vortices` does per frame, in this process or in a worker."""
     top = pos[:, 1].max() + 2e-6
     found, _, _, _ = find_vortices(pos, vel, x0, width, y_impact, top, h, sigma, radius,
-                                   min_vtheta=min_vtheta, min_radius=min_radius)
+                                   min_vtheta=min_vtheta, min_radius=min_radius,
+                                   max_nfev=max_nfev)
     found = [vx for vx in found if vx["y"] - y_impact > wall_margin]
     for vx in found:
         vx["n_grains"] = vortex_location(pos, mol, (vx["x"], vx["y"]), vx["radius"], width)
@@ -694,6 +698,8 @@ class Vortices(Dm2Analysis):
     wall_margin : float
         vortices centred closer than this to the impact end (the wall contact) are left out,
         m (default 3e-6).
+    max_nfev : int
+        evaluations after which a vortex fit gives up (default :data:`MAX_NFEV`).
     workers : int
         processes searching the frames (default :func:`default_workers`: ``DM2_WORKERS`` or
         the usable cores); each frame is searched by the same code whichever process does it,
@@ -710,8 +716,10 @@ class Vortices(Dm2Analysis):
 
     def __init__(self, atoms, params, reference=None, h=0.5e-6, sigma=0.6e-6, radius=2e-6,
                  min_vtheta=None, min_radius=0.75e-6, time_of_interest=None,
-                 link_distance=1.5e-6, wall_margin=3e-6, workers=None, **kwargs):
+                 link_distance=1.5e-6, wall_margin=3e-6, workers=None, max_nfev=None,
+                 **kwargs):
         super().__init__(atoms, params, reference, **kwargs)
+        self.max_nfev = MAX_NFEV if max_nfev is None else int(max_nfev)
         self.workers = default_workers() if workers is None else max(1, int(workers))
         self.wall_margin = wall_margin
         self.h, self.sigma, self.radius = h, sigma, radius
@@ -736,7 +744,7 @@ class Vortices(Dm2Analysis):
         sel = ref.specimen
         args = (frame.pos[sel], frame.vel[sel], ref.mol[sel], ref.x0, ref.width, ref.y_impact,
                 self.h, self.sigma, self.radius, self.min_vtheta, self.min_radius,
-                self.wall_margin)
+                self.wall_margin, self.max_nfev)
         pool = getattr(self, "_pool", None)
         return pool.submit(frame_vortices, *args) if pool is not None else frame_vortices(*args)
 
