@@ -372,6 +372,57 @@ def check_forces(model="paper", nx=12, ny=7, steps=20, np_=1, seed=4711, vrms=20
     return result
 
 
+def check_fastpath(model="paper", nx=12, ny=7, steps=20, np_=1, seed=4711, vrms=20.0,
+                   tol=1.0e-10, lmp=None, env=None):
+    """The inline loop of pair dm2 against its general law ("the unoptimised path"): the deck
+    of check_forces() (setup, random displacement, then `steps` steps of a run, in which the
+    shear and friction springs of the full model grow), once with `pair_style dm2 ...
+    fastpath yes` (the default) and once with `fastpath no`; forces and torques of the last
+    step of the run (a step of the run, not a setup: the inline loop at work) compared per
+    element relative to the largest force (torque) of the run. Returns a dict with max_rel
+    and passed (max_rel < tol; the two paths differ by round-off, ~1e-15)."""
+    env = env or dm2_env()
+    disp_a, disp_b = DISP[model]
+    frames = {}
+    for fast in ("yes", "no"):
+        _, deck = check_deck(model, nx, ny, 0, seed, vrms, disp_a, disp_b)
+        deck = deck.replace(f"pair_style dm2 {CUTOFF} ", f"pair_style dm2 {CUTOFF} fastpath {fast} ")
+        deck += (f"dump fp all custom {steps} run.txt id fx fy fz tqx tqy tqz\n"
+                 "dump_modify fp format float %.17g sort id\n"
+                 f"run {steps} post no\n")
+        work = Path(tempfile.mkdtemp(prefix=f"dm2fast_{model}_{fast}_"))
+        (work / "check.in").write_text(deck)
+        cmd = lmp_command(env, np_, lmp) + ["-nocite", "-in", "check.in", "-log", "log.lammps"]
+        proc = subprocess.run(cmd, cwd=work, env=env, capture_output=True, text=True,
+                              timeout=600)
+        if proc.returncode != 0:
+            raise RuntimeError(f"{' '.join(cmd)} failed in {work}:\n{proc.stdout[-3000:]}")
+        lines = (work / "run.txt").read_text().splitlines()
+        last = max(n for n, l in enumerate(lines) if l.startswith("ITEM: TIMESTEP"))
+        ka = next(n for n in range(last, len(lines)) if lines[n].startswith("ITEM: ATOMS"))
+        frames[fast] = np.array([[float(v) for v in l.split()] for l in lines[ka + 1:]])
+        shutil.rmtree(work, ignore_errors=True)
+    a, b = frames["yes"], frames["no"]
+    if not np.array_equal(a[:, 0], b[:, 0]):
+        raise RuntimeError("the two runs dumped different elements")
+    fscale = np.sqrt((b[:, 1:4] ** 2).sum(axis=1)).max()
+    tscale = np.sqrt((b[:, 4:7] ** 2).sum(axis=1)).max()
+    rel_f = float(np.sqrt(((a[:, 1:4] - b[:, 1:4]) ** 2).sum(axis=1)).max() / fscale)
+    rel_t = (float(np.sqrt(((a[:, 4:7] - b[:, 4:7]) ** 2).sum(axis=1)).max() / tscale)
+             if tscale > 0 else 0.0)
+    res = dict(model=model, np=np_, steps=steps, natoms=int(len(a)), max_rel_force=rel_f,
+               max_rel_torque=rel_t, max_rel=max(rel_f, rel_t), tol=tol)
+    res["passed"] = bool(res["max_rel"] < tol)
+    return res
+
+
+def format_fastpath(res):
+    return (f"fast path {res['model']:5s} np {res['np']}: {res['natoms']} elements, step "
+            f"{res['steps']} of a run, inline loop vs general law: max rel diff force "
+            f"{res['max_rel_force']:.2e} torque {res['max_rel_torque']:.2e} (tol "
+            f"{res['tol']:.0e}) -> {'PASS' if res['passed'] else 'FAIL'}")
+
+
 def format_result(res):
     lines = []
     for s in res["snapshots"]:
@@ -405,9 +456,13 @@ def main(argv=None):
         print(format_result(res))
         if "workdir" in res:
             print(f"  work folder: {res['workdir']}")
+    fast = [check_fastpath(m, nx=args.nx, ny=args.ny, steps=max(args.steps, 1), np_=args.np_)
+            for m in models]
+    for res in fast:
+        print(format_fastpath(res))
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=1))
-    return 0 if all(r["passed"] for r in results) else 1
+    return 0 if all(r["passed"] for r in results + fast) else 1
 
 
 if __name__ == "__main__":

@@ -595,7 +595,9 @@ def report(runs, checks, notes, stat, rounds_text):
     print(fmt_table(summary))
     print(f"\nHeadline ratios ({stat} over the rounds):" + fmt_ratios(rows, summary))
     for c in checks:
-        print(f"force check {c['model']}: max relative difference {c['max_rel']:.2e} -> "
+        what = ("fast path (inline loop vs general law)" if c.get("kind") == "fastpath"
+                else "force check")
+        print(f"{what} {c['model']}: max relative difference {c['max_rel']:.2e} -> "
               f"{'PASS' if c['passed'] else 'FAIL'}")
     for n in notes:
         print("note:", n)
@@ -752,6 +754,10 @@ def main(argv=None):
             res = forcecheck.check_forces(model, env=env, lmp=lmp)
             print(forcecheck.format_result(res), flush=True)
             checks.append(res)
+            fast = forcecheck.check_fastpath(model, env=env, lmp=lmp)
+            print(forcecheck.format_fastpath(fast), flush=True)
+            fast["kind"] = "fastpath"
+            checks.append(fast)
 
     # geometries and cases
     cases = []

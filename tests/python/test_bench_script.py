@@ -48,6 +48,16 @@ def test_force_check_agrees_to_round_off(dm2_env, forcecheck, model):
         assert "after 20 steps" in snaps
 
 
+@pytest.mark.parametrize("model", ["paper", "full"])
+def test_fast_path_check_agrees_to_round_off(dm2_env, forcecheck, model):
+    """The benchmark's check of the inline loop against the general law (forces and torques
+    of a step of a run) passes, with a round-off-sized difference, and sees non-zero forces
+    (and torques for the full model)."""
+    res = forcecheck.check_fastpath(model, env=dm2_env)
+    assert res["passed"], forcecheck.format_fastpath(res)
+    assert res["natoms"] == 168 and res["steps"] == 20
+
+
 def test_force_check_two_ranks(dm2_env, forcecheck):
     res = forcecheck.check_forces("paper", np_=2, steps=10, env=dm2_env)
     assert res["passed"], forcecheck.format_result(res)
