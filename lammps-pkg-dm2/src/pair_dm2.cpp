@@ -287,6 +287,43 @@ template <bool D2> inline double dot3(double ax, double ay, double az, double bx
 }
 }    // namespace
 
+/* ----------------------------------------------------------------------
+   what the inline loop tallies for a pair besides its force: dissipation, links,
+   conducted heat (fix dm2/heat), energy and virial, Eq. (1) stress
+------------------------------------------------------------------------- */
+
+template <int EVFLAG, int NEWTON_PAIR, int EXTRA>
+inline void PairDM2::tally_inline(const TallyState &ts, int i, int j, int jown, bool linked,
+                                  double ed, double rinv, double epot, double dx, double dy,
+                                  double dz, double fx, double fy, double fz, double &ediss_sum,
+                                  double &nlinks_now)
+{
+  const double factor = jown ? 1.0 : 0.5;
+  ediss_sum += factor * ed;
+  if (EVFLAG && linked) nlinks_now += factor;    // read on energy steps only
+  if (EXTRA && ts.doatom) {
+    ediss_atom[i] += 0.5 * ed;
+    if (jown) ediss_atom[j] += 0.5 * ed;
+    if (ts.dolinks && linked) {
+      nlink_atom[i] += 1.0;
+      if (jown) nlink_atom[j] += 1.0;
+    }
+  }
+  if (EXTRA && ts.cond &&
+      (ts.cond_all || ((ts.mask[i] & cond_groupbit) && (ts.mask[j] & cond_groupbit)))) {
+    const double dsum = ts.radius[i] + ts.radius[j];
+    const double dq = cond_lambda * (ts.temperature[j] - ts.temperature[i]) * rinv * ts.dt *
+        (ts.dim3 ? MY_PI4 * dsum * dsum : dsum);
+    heat_atom[i] += dq;
+    if (jown) heat_atom[j] -= dq;
+  }
+  if (EVFLAG) ev_tally_xyz(i, j, atom->nlocal, NEWTON_PAIR, epot, 0.0, fx, fy, fz, -dx, -dy, -dz);
+  if (EXTRA && ts.dostress) {
+    const double del[3] = {dx, dy, dz}, fij[3] = {fx, fy, fz};
+    tally_stress(i, j, atom->nlocal, NEWTON_PAIR, ts.dim3, del, fij);
+  }
+}
+
 template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA, bool D2>
 double PairDM2::eval(int dostress)
 {
@@ -306,14 +343,18 @@ double PairDM2::eval(int dostress)
   const tagint *mol = (atom->molecule_flag && gb_used) ? atom->molecule : nullptr;
   const int *type = atom->type;
   const int nlocal = atom->nlocal;
-  const int doatom = EXTRA && peratom_flag;
-  const int dolinks = EXTRA && (peratom_flag & PERATOM_LINKS);
-  const int cond = EXTRA && cond_lambda > 0.0;
-  const int cond_gb = cond_groupbit;
-  const int cond_all = cond_groupbit == 1;    // group all: no mask test
-  const int *mask = atom->mask;
-  const int dim3 = domain->dimension == 3;
   const double dt = update->dt;
+  TallyState ts;
+  ts.doatom = EXTRA && peratom_flag;
+  ts.dolinks = EXTRA && (peratom_flag & PERATOM_LINKS);
+  ts.cond = EXTRA && cond_lambda > 0.0;
+  ts.cond_all = cond_groupbit == 1;    // group all: no mask test
+  ts.dostress = EXTRA && dostress;
+  ts.dim3 = domain->dimension == 3;
+  ts.mask = atom->mask;
+  ts.radius = atom->radius;
+  ts.temperature = atom->temperature;
+  ts.dt = dt;
   const double halfdt = 0.5 * dt;
   const int eflag = eflag_either;
 
@@ -403,33 +444,10 @@ double PairDM2::eval(int dostress)
               f[j][1] -= fy;
               if (!D2) f[j][2] -= fz;
             }
-            const double factor = jown ? 1.0 : 0.5;
-            ediss_sum += factor * ed;
-            if (EVFLAG && linked) nlinks_now += factor;    // read on energy steps only
-            if (doatom) {
-              ediss_atom[i] += 0.5 * ed;
-              if (jown) ediss_atom[j] += 0.5 * ed;
-              if (dolinks && linked) {
-                nlink_atom[i] += 1.0;
-                if (jown) nlink_atom[j] += 1.0;
-              }
-            }
-            if (EXTRA && cond && (cond_all || ((mask[i] & cond_gb) && (mask[j] & cond_gb)))) {
-              const double dsum = radius[i] + radius[j];
-              const double dq = cond_lambda * (temperature[j] - temperature[i]) * rinv * dt *
-                  (dim3 ? MY_PI4 * dsum * dsum : dsum);
-              heat_atom[i] += dq;
-              if (jown) heat_atom[j] -= dq;
-            }
-            if (EVFLAG) {
-              double epot = 0.0;
-              if (eflag) epot = fc.alpha * (1.0 - q) * (1.0 - q);
-              ev_tally_xyz(i, j, nlocal, NEWTON_PAIR, epot, 0.0, fx, fy, fz, -dx, -dy, -dz);
-            }
-            if (EXTRA && dostress) {
-              const double del[3] = {dx, dy, dz}, fij[3] = {fx, fy, fz};
-              tally_stress(i, j, nlocal, NEWTON_PAIR, domain->dimension == 3, del, fij);
-            }
+            const double epot =
+                (EVFLAG && eflag) ? fc.alpha * (1.0 - q) * (1.0 - q) : 0.0;
+            tally_inline<EVFLAG, NEWTON_PAIR, EXTRA>(ts, i, j, jown, linked, ed, rinv, epot, dx,
+                                                     dy, dz, fx, fy, fz, ediss_sum, nlinks_now);
             continue;
           }
         }
@@ -534,34 +552,10 @@ double PairDM2::eval(int dostress)
                 torque[j][1] += qj * cy;
               }
             }
-            const double factor = jown ? 1.0 : 0.5;
-            ediss_sum += factor * ed;
-            if (EVFLAG) nlinks_now += factor;
-            if (doatom) {
-              ediss_atom[i] += 0.5 * ed;
-              if (jown) ediss_atom[j] += 0.5 * ed;
-              if (dolinks) {
-                nlink_atom[i] += 1.0;
-                if (jown) nlink_atom[j] += 1.0;
-              }
-            }
-            if (EXTRA && cond && (cond_all || ((mask[i] & cond_gb) && (mask[j] & cond_gb)))) {
-              const double dsum = radius[i] + radius[j];
-              const double dq = cond_lambda * (temperature[j] - temperature[i]) * rinv * dt *
-                  (dim3 ? MY_PI4 * dsum * dsum : dsum);
-              heat_atom[i] += dq;
-              if (jown) heat_atom[j] -= dq;
-            }
-            if (EVFLAG) {
-              double epot = 0.0;
-              if (eflag)
-                epot = fc.alpha * (1.0 - q) * (1.0 - q) + 0.5 * fc.kt * t2;
-              ev_tally_xyz(i, j, nlocal, NEWTON_PAIR, epot, 0.0, fx, fy, fz, -dx, -dy, -dz);
-            }
-            if (EXTRA && dostress) {
-              const double del[3] = {dx, dy, dz}, fij[3] = {fx, fy, fz};
-              tally_stress(i, j, nlocal, NEWTON_PAIR, domain->dimension == 3, del, fij);
-            }
+            const double epot = (EVFLAG && eflag)
+                ? fc.alpha * (1.0 - q) * (1.0 - q) + 0.5 * fc.kt * t2 : 0.0;
+            tally_inline<EVFLAG, NEWTON_PAIR, EXTRA>(ts, i, j, jown, true, ed, rinv, epot, dx, dy,
+                                                     dz, fx, fy, fz, ediss_sum, nlinks_now);
             continue;
           }
         }

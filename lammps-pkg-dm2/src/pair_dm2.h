@@ -133,6 +133,16 @@ class PairDM2 : public Pair {
   void grow_peratom();
   void check_timestep();
   void tally_stress(int, int, int, int, int, const double *, const double *);
+  struct TallyState {    // per-step values of the inline loop's tallies
+    int doatom, dolinks, cond, cond_all, dostress, dim3;
+    const int *mask;
+    const double *radius, *temperature;
+    double dt;
+  };
+  template <int EVFLAG, int NEWTON_PAIR, int EXTRA>
+  void tally_inline(const TallyState &ts, int i, int j, int jown, bool linked, double ed,
+                    double rinv, double epot, double dx, double dy, double dz, double fx,
+                    double fy, double fz, double &ediss_sum, double &nlinks_now);
   template <int HN, bool D2> double dispatch(int dostress);
   template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA, bool D2> double eval(int dostress);
   int planar() const;

@@ -7,6 +7,8 @@ rmax = 1.01 r0, C_n = 25.9 kg/s (89 m/s impact).
 
 import math
 
+import numpy as np
+
 D = 1.0e-6                                # element diameter = r0 (m)
 MASS = 8930.0 * math.sqrt(3.0) / 2.0 * D * D   # kg per metre of depth
 ALPHA = 53.4e-3                           # J per metre of depth
@@ -72,3 +74,12 @@ def central_force(r, alpha=ALPHA, m=1.0, n=2.0, r0=D):
     """Eq. (5) written out here, independently of the C++: positive = repulsive."""
     x = r / r0
     return alpha * m * n / (r0 * (n - m)) * (x ** -(n + 1) - x ** -(m + 1))
+
+
+def read_dump(path):
+    """The rows of a one-snapshot text dump (write_dump ... custom), sorted by the first column
+    (the atom id), as a numpy array."""
+    lines = path.read_text().splitlines()
+    start = next(k for k, l in enumerate(lines) if l.startswith("ITEM: ATOMS")) + 1
+    data = np.array([[float(x) for x in l.split()] for l in lines[start:]])
+    return data[np.argsort(data[:, 0])]

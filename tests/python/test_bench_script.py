@@ -79,8 +79,12 @@ def test_force_check_detects_a_wrong_force(dm2_env, forcecheck, monkeypatch):
 def test_bench_tiny_lattice_every_configuration(repo_root, dm2_env, tmp_path):
     text, res = run_bench(repo_root, dm2_env, tmp_path, "--geometries", "lattice")
     assert "Headline ratios" in text and ("PASS" in text or "MISS" in text)
-    assert [c["model"] for c in res["force_check"]] == ["paper", "full"]
+    # the force check against numpy and the fast-path check (inline loop vs general law)
+    checks = [(c.get("kind", "force"), c["model"]) for c in res["force_check"]]
+    assert checks == [("force", "paper"), ("fastpath", "paper"), ("force", "full"),
+                      ("fastpath", "full")]
     assert all(c["passed"] for c in res["force_check"])
+    assert "inline loop vs general law" in text
     runs = {(r["config"], r["np"]): r for r in res["runs"]}
     assert set(runs) == {(c, 1) for c in BENCH_CONFIGS} | {("dm2_paper", 2), ("dm2_full", 2)}
     for (cfg, np_), r in runs.items():

@@ -13,7 +13,7 @@ either path moves positions by > 1e-9 r0 within a few steps.
 import numpy as np
 import pytest
 
-from dm2decks import D, hex_lattice, temperature_for_vrms
+from dm2decks import D, hex_lattice, read_dump, temperature_for_vrms
 
 SEED = 1234577
 FULL = "ct 5.0 kt 5.0e10 gammay 0.002 gammares 0.01 mu 0.3"
@@ -37,13 +37,6 @@ def deck(model, dim, fastpath, dump):
             + "timestep 1e-11\n"
             + "thermo_style custom step c_dm2[1] c_dm2[2] c_dm2[3] c_dm2[4]\n"
             + "thermo_modify format float %.17g\nthermo 200\nrun 200\n" + DUMP.format(f=dump))
-
-
-def read_dump(path):
-    lines = path.read_text().splitlines()
-    start = next(k for k, l in enumerate(lines) if l.startswith("ITEM: ATOMS")) + 1
-    data = np.array([[float(x) for x in l.split()] for l in lines[start:]])
-    return data[np.argsort(data[:, 0])]
 
 
 def last_thermo(log):

@@ -13,7 +13,7 @@ expected: the values are copied, not recomputed).
 
 import numpy as np
 
-from dm2decks import ALPHA, CN, D, RMAX, RMIN, hex_lattice, temperature_for_vrms
+from dm2decks import ALPHA, CN, D, RMAX, RMIN, hex_lattice, read_dump, temperature_for_vrms
 
 DT = 1.0e-11
 SEED = 771203
@@ -39,13 +39,6 @@ def deck(full_layout, tail):
     return (head + coeff("1*2 2", FULL if full_layout else "")
             + f"velocity all create {temperature_for_vrms(80.0)} {SEED} dist gaussian\n"
             f"timestep {DT}\n" + THERMO + tail)
-
-
-def read_dump(path):
-    lines = path.read_text().splitlines()
-    start = next(k for k, l in enumerate(lines) if l.startswith("ITEM: ATOMS")) + 1
-    data = np.array([[float(x) for x in l.split()] for l in lines[start:]])
-    return data[np.argsort(data[:, 0])]
 
 
 def last_thermo(log):

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from dm2decks import (ALPHA, CN, D, MASS, RMAX, RMIN, central_force, hex_lattice,
-                      temperature_for_vrms)
+                      read_dump, temperature_for_vrms)
 
 DT = 1.0e-11
 SEED = 4928459
@@ -154,13 +154,6 @@ def consistency_deck(newton, tail, vrms=35.0):
     return (hex_lattice(16, 10, newton=newton, extra_coeff=FULL)
             + f"velocity all create {temperature_for_vrms(vrms)} {SEED} dist gaussian\n"
             f"timestep {DT}\n" + tail)
-
-
-def read_dump(path):
-    lines = path.read_text().splitlines()
-    start = lines.index(next(l for l in lines if l.startswith("ITEM: ATOMS"))) + 1
-    data = np.array([[float(x) for x in l.split()] for l in lines[start:]])
-    return data[np.argsort(data[:, 0])]
 
 
 DUMP = "write_dump all custom {f} id x y vx vy omegaz modify sort id format float %.17g\n"
