@@ -224,11 +224,12 @@ int PairDM2::planar() const
   if (domain->dimension != 2) return 0;
   const int nall = atom->nlocal + atom->nghost;
   if (nall == 0) return 1;
-  double **x = atom->x, **v = atom->v, **omega = atom->omega;
-  const double z0 = x[0][2];
+  // the per-atom arrays are contiguous (3 values per atom): read them flat
+  const double *x = atom->x[0], *v = atom->v[0], *omega = atom->omega[0];
+  const double z0 = x[2];
   int flat = 1;
-  for (int i = 0; i < nall; i++)
-    flat &= (x[i][2] == z0) & (v[i][2] == 0.0) & (omega[i][0] == 0.0) & (omega[i][1] == 0.0);
+  for (int k = 0; k < 3 * nall; k += 3)
+    flat &= (x[k + 2] == z0) & (v[k + 2] == 0.0) & (omega[k] == 0.0) & (omega[k + 1] == 0.0);
   return flat;
 }
 
@@ -488,7 +489,14 @@ double PairDM2::eval(int dostress)
           // this step's tangential motion
           double tx = hist[H_DTX], ty = hist[H_DTY], tz = D2 ? 0.0 : hist[H_DTZ];
           const double mag2 = dot3<D2>(tx, ty, tz, tx, ty, tz);
-          if (mag2 > 0.0) {
+          if (D2 && mag2 > 0.0) {
+            // in the plane the tangent is e = z x n: the spring turned into it with its length
+            // kept is sign(dt . e) |dt| e (what the projection and rescaling below give)
+            const double te = ty * nx - tx * ny;
+            const double sl = te > 0.0 ? sqrt(mag2) : (te < 0.0 ? -sqrt(mag2) : 0.0);
+            tx = -sl * ny;
+            ty = sl * nx;
+          } else if (mag2 > 0.0) {
             const double proj = dot3<D2>(tx, ty, tz, nx, ny, nz);
             tx -= proj * nx;
             ty -= proj * ny;
