@@ -469,6 +469,7 @@ double PairDM2::eval(int dostress)
           const double qj = r - qi;
           const double *wj = omega[j];
           const double dvx = v[j][0] - vxi, dvy = v[j][1] - vyi;
+          const double dvz = D2 ? 0.0 : v[j][2] - vzi;
           // velocity of j relative to i at the contact point, Eq. (6): v_j - v_i - w x n
           // with w = qj w_j + qi w_i (in a planar system w and w x n have one component)
           double vsx, vsy, vsz = 0.0;
@@ -481,7 +482,7 @@ double PairDM2::eval(int dostress)
                          wz = qj * wj[2] + qi * wiz;
             vsx = dvx - (wy * nz - wz * ny);
             vsy = dvy - (wz * nx - wx * nz);
-            vsz = v[j][2] - vzi - (wx * ny - wy * nx);
+            vsz = dvz - (wx * ny - wy * nx);
           }
           const double vnn = dot3<D2>(vsx, vsy, vsz, nx, ny, nz);
           const double vtx = vsx - vnn * nx, vty = vsy - vnn * ny, vtz = vsz - vnn * nz;
@@ -520,11 +521,13 @@ double PairDM2::eval(int dostress)
             const double fdn = fc.cn * vnn;
             const double fdx = fdn * nx + fc.ct * vtx, fdy = fdn * ny + fc.ct * vty,
                          fdz = fdn * nz + fc.ct * vtz;
-            // damping work of the previous step's second half kick (at the contact point:
-            // the previous damping force had a tangential part) and this one's first
-            const double ed = halfdt *
-                (dot3<D2>(hist[H_FDX], hist[H_FDY], hist[H_FDZ], vsx, vsy, vsz) +
-                 dot3<D2>(fdx, fdy, fdz, vsx, vsy, vsz));
+            // damping work of the previous step's second half kick and this one's first: at
+            // the contact point when the damping has a tangential part (ct > 0), else on
+            // the translational velocities (a central force has no torque), as the law
+            const double wprev = fc.ct > 0.0
+                ? dot3<D2>(hist[H_FDX], hist[H_FDY], hist[H_FDZ], vsx, vsy, vsz)
+                : dot3<D2>(hist[H_FDX], hist[H_FDY], hist[H_FDZ], dvx, dvy, dvz);
+            const double ed = halfdt * (wprev + dot3<D2>(fdx, fdy, fdz, vsx, vsy, vsz));
             hist[H_DTX] = tx;
             hist[H_DTY] = ty;
             hist[H_FDX] = fdx;
@@ -605,9 +608,8 @@ void PairDM2::build_fast_table()
     FastCoeff &f = fast_table[k];
     const bool simple = c.alpha > 0.0 && c.m1n2;
     f.ok = (simple && c.central_only) ? 1 : 0;
-    // links of the full model: shear spring on (kt > 0); the tangential damping of the
-    // last step enters the damping work at the contact point, as the general law has it
-    f.full = (simple && !c.central_only && c.kt > 0.0 && c.ct > 0.0) ? 1 : 0;
+    // links with a shear spring (kt > 0), with or without tangential damping
+    f.full = (simple && !c.central_only && c.kt > 0.0) ? 1 : 0;
     f.ct = c.ct;
     f.kt = c.kt;
     f.gammay = c.gammay;
@@ -1260,9 +1262,10 @@ void PairDM2::tally_stress(int i, int j, int nlocal, int newton_pair, int dim3,
 double PairDM2::memory_usage()
 {
   double bytes = Pair::memory_usage();
-  bytes += 2.0 * nmax * sizeof(double);
+  bytes += 3.0 * nmax * sizeof(double);    // ediss_atom, nlink_atom, heat_atom
   if (sigma_atom) bytes += 9.0 * nmax * sizeof(double);
   bytes += (double) coeff_table.size() * sizeof(Coeffs);
+  bytes += (double) fast_table.size() * sizeof(FastCoeff);
   bytes += (double) event_list.capacity() * sizeof(BreakEvent);
   return bytes;
 }

@@ -17,12 +17,13 @@ from dm2decks import D, hex_lattice, read_dump, temperature_for_vrms
 
 SEED = 1234577
 FULL = "ct 5.0 kt 5.0e10 gammay 0.002 gammares 0.01 mu 0.3"
+SHEAR = "kt 5.0e10 gammay 0.002 gammares 0.01"    # shear resistance, no tangential damping
 DUMP = ("write_dump all custom {f} id x y z omegax omegay omegaz c_pT "
         "modify sort id format float %.17g\n")
 
 
 def deck(model, dim, fastpath, dump):
-    extra = FULL if model == "full" else ""
+    extra = {"paper": "", "full": FULL, "shear": SHEAR}[model]
     if dim == 3:
         extra = extra.replace("ct 5.0", f"ct {5.0 * D}").replace("kt 5.0e10", f"kt {5.0e10 * D}")
     head = hex_lattice(8 if dim == 3 else 16, 5 if dim == 3 else 10, extra_coeff=extra, dim=dim)
@@ -44,7 +45,7 @@ def last_thermo(log):
     return [float(x) for x in block[-1].split()]
 
 
-@pytest.mark.parametrize("model,dim", [("paper", 2), ("full", 2), ("full", 3)])
+@pytest.mark.parametrize("model,dim", [("paper", 2), ("full", 2), ("shear", 2), ("full", 3)])
 def test_inline_loop_equals_general_law(run_lmp, tmp_path, model, dim):
     fast, slow = tmp_path / "fast.dump", tmp_path / "slow.dump"
     run_f = run_lmp(deck(model, dim, "yes", fast)).check()
@@ -62,7 +63,7 @@ def test_inline_loop_equals_general_law(run_lmp, tmp_path, model, dim):
     # the run exercised transitions, not only the inline states
     assert ts[2] > 0, "no link broke"
     assert np.max(b[:, 7]) > 300.0 + 1.0e-3, "no heat"
-    if model == "full":
+    if model != "paper":
         assert np.max(np.abs(b[:, 4:7])) > 0, "no spin"
 
 
