@@ -6,6 +6,8 @@ rmax = 1.01 r0, C_n = 25.9 kg/s (89 m/s impact).
 """
 
 import math
+import shutil
+import subprocess
 
 import numpy as np
 
@@ -83,3 +85,18 @@ def read_dump(path):
     start = next(k for k, l in enumerate(lines) if l.startswith("ITEM: ATOMS")) + 1
     data = np.array([[float(x) for x in l.split()] for l in lines[start:]])
     return data[np.argsort(data[:, 0])]
+
+
+def run_deck(lmp_exe, env, workdir, deck, variables, np_=1, timeout=900, cwd=None):
+    """lmp -in deck -var NAME VALUE ... (through mpirun -np np_ when np_ > 1) in workdir (or
+    cwd), log in workdir; asserts that it succeeded and returns the screen text."""
+    workdir.mkdir(parents=True, exist_ok=True)
+    cmd = [lmp_exe, "-nocite", "-in", str(deck), "-log", str(workdir / "log.lammps")]
+    for key, value in variables.items():
+        cmd += ["-var", key, str(value)]
+    if np_ > 1:
+        cmd = [shutil.which("mpirun", path=env["PATH"]), "-np", str(np_)] + cmd
+    proc = subprocess.run(cmd, cwd=cwd or workdir, env=env, stdout=subprocess.PIPE,
+                          stderr=subprocess.STDOUT, text=True, timeout=timeout)
+    assert proc.returncode == 0, f"{' '.join(cmd)} failed:\n{proc.stdout[-4000:]}"
+    return proc.stdout

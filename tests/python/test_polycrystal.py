@@ -17,13 +17,13 @@ One build of the small specimen is shared by the tests of this module (a module 
 import json
 import math
 import re
-import shutil
-import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+
+from dm2decks import run_deck
 
 REPO = Path(__file__).resolve().parents[2]
 DECK = REPO / "inputs" / "build_polycrystal.in"
@@ -36,17 +36,8 @@ SMALL = {"width": "24e-6", "length": "36e-6", "seed": "12345"}
 
 
 def build(lmp_exe, env, workdir, variables, np_=1, timeout=600):
-    """Run the deck in workdir with -var NAME VALUE for each item; return the screen text."""
-    workdir.mkdir(parents=True, exist_ok=True)
-    cmd = [lmp_exe, "-nocite", "-in", str(DECK), "-log", str(workdir / "log.lammps")]
-    for key, value in variables.items():
-        cmd += ["-var", key, str(value)]
-    if np_ > 1:
-        cmd = [shutil.which("mpirun", path=env["PATH"]), "-np", str(np_)] + cmd
-    proc = subprocess.run(cmd, cwd=workdir, env=env, stdout=subprocess.PIPE,
-                          stderr=subprocess.STDOUT, text=True, timeout=timeout)
-    assert proc.returncode == 0, f"{' '.join(cmd)} failed:\n{proc.stdout[-4000:]}"
-    return proc.stdout
+    """Run the builder deck in workdir with -var NAME VALUE for each item; the screen text."""
+    return run_deck(lmp_exe, env, workdir, DECK, variables, np_=np_, timeout=timeout)
 
 
 @pytest.fixture(scope="module")

@@ -14,8 +14,6 @@ One small build (SMALL, ~1 min on 2 ranks) is shared by the tests of this module
 
 import json
 import math
-import shutil
-import subprocess
 import sys
 from pathlib import Path
 
@@ -28,24 +26,11 @@ sys.path.insert(0, str(REPO / "tools"))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from plot_specimen import read_data  # noqa: E402
 from test_polycrystal import ks_uniform  # noqa: E402
+from dm2decks import run_deck  # noqa: E402
 
 D = 1.0e-6
 VE = D ** 3 / math.sqrt(2.0)                 # volume of one element in a dense FCC packing
 SMALL = {"width": "12e-6", "length": "18e-6", "seed": "2468"}
-
-
-def run_deck(lmp_exe, env, workdir, deck, variables, np_=1, timeout=900, cwd=None):
-    """lmp -in deck -var NAME VALUE ... in workdir (or cwd); returns the screen text."""
-    workdir.mkdir(parents=True, exist_ok=True)
-    cmd = [lmp_exe, "-nocite", "-in", str(deck), "-log", str(workdir / "log.lammps")]
-    for key, value in variables.items():
-        cmd += ["-var", key, str(value)]
-    if np_ > 1:
-        cmd = [shutil.which("mpirun", path=env["PATH"]), "-np", str(np_)] + cmd
-    proc = subprocess.run(cmd, cwd=cwd or workdir, env=env, stdout=subprocess.PIPE,
-                          stderr=subprocess.STDOUT, text=True, timeout=timeout)
-    assert proc.returncode == 0, f"{' '.join(cmd)} failed:\n{proc.stdout[-4000:]}"
-    return proc.stdout
 
 
 @pytest.fixture(scope="module")
