@@ -19,6 +19,20 @@ from MDAnalysis.analysis.base import AnalysisBase
 from ..rundir import Frame, FrameStore, reference_state
 
 
+def grains_of(mol, sel, min_elements):
+    """The grains (molecule IDs) of the elements sel with at least min_elements of them.
+
+    Returns (idx, g, grains, counts): idx the elements of sel in a kept grain, g their grain's
+    index 0 .. len(grains) - 1, grains the kept molecule IDs (sorted), counts their elements.
+    """
+    grains, inv, counts = np.unique(mol[sel], return_inverse=True, return_counts=True)
+    keep = counts >= min_elements
+    remap = np.full(len(grains), -1)
+    remap[keep] = np.arange(keep.sum())
+    g = remap[inv]
+    return sel[g >= 0], g[g >= 0], grains[keep], counts[keep]
+
+
 class Dm2Analysis(AnalysisBase):
     """Base of the DM2 analyses.
 

@@ -32,7 +32,7 @@ C of the figure at ``time`` are those whose centroids are nearest 0, l/2 and l b
 import numpy as np
 from scipy import stats
 
-from .base import Dm2Analysis
+from .base import Dm2Analysis, grains_of
 from .front import column_cells, column_fronts, column_tops
 
 
@@ -169,15 +169,9 @@ class GrainVelocityDistributions(Dm2Analysis):
         super()._prepare()
         ref = self.reference
         sel = np.nonzero(ref.specimen)[0]
-        grains, inv, counts = np.unique(ref.mol[sel], return_inverse=True, return_counts=True)
-        keep = counts >= self.min_elements
-        remap = np.full(len(grains), -1)
-        remap[keep] = np.arange(keep.sum())
-        g = remap[inv]
-        self._idx = sel[g >= 0]
-        self._g = g[g >= 0]
-        self._ng = int(keep.sum())
-        self.results.grains = grains[keep]
+        self._idx, self._g, grains, counts = grains_of(ref.mol, sel, self.min_elements)
+        self._ng = len(grains)
+        self.results.grains = grains
         shape = (self.n_frames, self._ng)
         self._arr = {k: np.full(shape, np.nan) for k in
                      ("n", "mean", "std", "skew", "kurtosis", "k2", "p", "centroid")}

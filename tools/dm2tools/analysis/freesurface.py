@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .base import Dm2Analysis
+from .base import Dm2Analysis, grains_of
 
 
 def first_crossing(t, y, level):
@@ -154,16 +154,10 @@ class FreeSurfaceVelocity(Dm2Analysis):
         super()._prepare()
         ref = self.reference
         surf = np.nonzero(ref.surface)[0]
-        grains, inv, counts = np.unique(ref.mol[surf], return_inverse=True, return_counts=True)
-        keep = counts >= self.min_elements
-        remap = np.full(len(grains), -1)
-        remap[keep] = np.arange(keep.sum())
-        g = remap[inv]
-        self._idx = surf[g >= 0]
-        self._g = g[g >= 0]
-        self._ng = int(keep.sum())
-        self.results.grains = grains[keep]
-        self.results.n_elements = counts[keep]
+        self._idx, self._g, grains, counts = grains_of(ref.mol, surf, self.min_elements)
+        self._ng = len(grains)
+        self.results.grains = grains
+        self.results.n_elements = counts
         # mean x per grain on the circle (periodic width)
         ang = 2 * np.pi * ref.wrap_x(ref.pos0[self._idx, 0]) / ref.width
         c = np.bincount(self._g, np.cos(ang), self._ng)
