@@ -341,14 +341,14 @@ def parse_log(text):
     return res
 
 
-def run_lammps(deck_text, workdir, np_, env, lmp, use_mpirun=True, timeout=3600):
+def run_lammps(deck_text, workdir, np_, env, lmp, use_mpirun=True, timeout=3600, bind="core"):
     """Run one deck; return (parsed log, wall seconds)."""
     workdir.mkdir(parents=True, exist_ok=True)
     (workdir / "in.lmp").write_text(deck_text)
     cmd = [lmp, "-nocite", "-in", "in.lmp", "-log", "log.lammps"]
     if np_ > 1 or use_mpirun:
         mpirun = shutil.which("mpirun", path=env["PATH"])
-        cmd = [mpirun, "-np", str(np_), "--bind-to", "none"] + cmd
+        cmd = [mpirun, "-np", str(np_), "--bind-to", bind] + cmd
     with open(workdir / "screen.txt", "w") as out:
         t0 = time.perf_counter()
         proc = subprocess.run(cmd, cwd=workdir, env=env, stdout=out, stderr=subprocess.STDOUT,
@@ -671,6 +671,9 @@ def main(argv=None):
     ap.add_argument("--baseline-plugin", metavar="DIR",
                     help="folder of a second dm2plugin.so (e.g. built from the unoptimised "
                     "revision): the dm2 runs are repeated with it, interleaved, labelled [base]")
+    ap.add_argument("--bind", choices=["core", "none"], default="core",
+                    help="mpirun --bind-to (default core, Open MPI's own default for <= 2 ranks: "
+                    "each rank stays on its core and keeps its caches)")
     ap.add_argument("--no-mpirun", action="store_true",
                     help="run the 1-rank cases as plain lmp (default: mpirun -np 1)")
     ap.add_argument("--wait-quiet", type=float, default=0.0,
@@ -847,7 +850,7 @@ def main(argv=None):
                 text = deck(cfg, geom, nsteps, args.seed + rnd, args.vrms)
                 log, wall = run_lammps(text, workdir / tag.replace("@", "_"), np_,
                                        env_base if cfg.endswith(BASE) else env, lmp,
-                                       use_mpirun=not args.no_mpirun)
+                                       use_mpirun=not args.no_mpirun, bind=args.bind)
                 run = dict(round=rnd + 1, geometry=geom["kind"], size=geom["size"],
                            config=cfg, np=np_, wall=wall, busy_before=busy,
                            loadavg=os.getloadavg()[0],

@@ -8,9 +8,9 @@
            lambda (T_j - T_i) / r_ij * A * dt (Eq. 13), A = d x 1 (2D),
            pi d^2 / 4 (3D), d the mean diameter of the two elements.
    The temperature is LAMMPS' per-atom temperature (fix property/atom
-   temperature), communicated to ghost elements before every force
-   computation so that the pair style's tension yield and the conduction
-   see current values.
+   temperature), communicated to ghost elements once it changed (the end
+   of each step) and when new ghosts are made (reneighbouring), so that the
+   pair style's tension yield and the conduction see current values.
 ------------------------------------------------------------------------- */
 
 #include "fix_dm2_heat.h"
@@ -24,6 +24,7 @@
 #include "math_const.h"
 #include "memory.h"
 #include "neigh_list.h"
+#include "neighbor.h"
 #include "fix_dm2_history.h"
 #include "pair_dm2.h"
 #include "update.h"
@@ -158,9 +159,12 @@ void FixDM2Heat::setup(int)
   update_temperature(0);
 }
 
+// the ghosts' temperatures are current from the end of the previous step
+// (update_temperature); only a step that reneighboured made new ghosts, whose
+// values borders() carries only with "ghost yes": send them then
 void FixDM2Heat::pre_force(int)
 {
-  comm->forward_comm(this);
+  if (neighbor->ago == 0) comm->forward_comm(this);
 }
 
 void FixDM2Heat::post_force(int)

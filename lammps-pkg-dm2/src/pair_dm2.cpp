@@ -293,29 +293,30 @@ template <bool D2> inline double dot3(double ax, double ay, double az, double bx
    conducted heat (fix dm2/heat), energy and virial, Eq. (1) stress
 ------------------------------------------------------------------------- */
 
-template <int EVFLAG, int NEWTON_PAIR, int EXTRA>
-inline void PairDM2::tally_inline(const TallyState &ts, int i, int j, int jown, bool linked,
-                                  double ed, double rinv, double epot, double dx, double dy,
-                                  double dz, double fx, double fy, double fz, double &ediss_sum,
-                                  double &nlinks_now)
+template <int EVFLAG, int NEWTON_PAIR, int EXTRA, bool D2>
+inline void PairDM2::tally_inline(const TallyState &ts, ISide &is, int i, int j, int jown,
+                                  bool linked, double ed, double rinv, double epot, double dx,
+                                  double dy, double dz, double fx, double fy, double fz,
+                                  double &ediss_sum, double &nlinks_now)
 {
   const double factor = jown ? 1.0 : 0.5;
   ediss_sum += factor * ed;
   if (EVFLAG && linked) nlinks_now += factor;    // read on energy steps only
   if (EXTRA && ts.doatom) {
-    ediss_atom[i] += 0.5 * ed;
+    is.ediss += 0.5 * ed;
     if (jown) ediss_atom[j] += 0.5 * ed;
     if (ts.dolinks && linked) {
-      nlink_atom[i] += 1.0;
+      is.nlink += 1.0;
       if (jown) nlink_atom[j] += 1.0;
     }
   }
   if (EXTRA && ts.cond &&
       (ts.cond_all || ((ts.mask[i] & cond_groupbit) && (ts.mask[j] & cond_groupbit)))) {
-    const double dsum = ts.radius[i] + ts.radius[j];
-    const double dq = cond_lambda * (ts.temperature[j] - ts.temperature[i]) * rinv * ts.dt *
-        (ts.dim3 ? MY_PI4 * dsum * dsum : dsum);
-    heat_atom[i] += dq;
+    // Eq. (13): lambda (T_j - T_i) / r A dt, A = d (2D) or pi d^2 / 4 (3D)
+    const double dsum = is.radi + ts.radius[j];
+    const double area = (!D2 && ts.dim3) ? MY_PI4 * dsum * dsum : dsum;
+    const double dq = ts.cond_k * (ts.temperature[j] - is.ti) * rinv * area;
+    is.heat += dq;
     if (jown) heat_atom[j] -= dq;
   }
   if (EVFLAG) ev_tally_xyz(i, j, atom->nlocal, NEWTON_PAIR, epot, 0.0, fx, fy, fz, -dx, -dy, -dz);
@@ -356,6 +357,7 @@ double PairDM2::eval(int dostress)
   ts.radius = atom->radius;
   ts.temperature = atom->temperature;
   ts.dt = dt;
+  ts.cond_k = cond_lambda * dt;
   const double halfdt = 0.5 * dt;
   const int eflag = eflag_either;
 
@@ -384,6 +386,8 @@ double PairDM2::eval(int dostress)
     double fxi = 0.0, fyi = 0.0, fzi = 0.0;
     double txi = 0.0, tyi = 0.0, tzi = 0.0;
     const double wix = omega[i][0], wiy = omega[i][1], wiz = omega[i][2];
+    const double radi = radius[i];
+    ISide is{0.0, 0.0, 0.0, radi, (EXTRA && ts.cond) ? temperature[i] : 0.0};
 
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj] & NEIGHMASK;
@@ -447,8 +451,9 @@ double PairDM2::eval(int dostress)
             }
             const double epot =
                 (EVFLAG && eflag) ? fc.alpha * (1.0 - q) * (1.0 - q) : 0.0;
-            tally_inline<EVFLAG, NEWTON_PAIR, EXTRA>(ts, i, j, jown, linked, ed, rinv, epot, dx,
-                                                     dy, dz, fx, fy, fz, ediss_sum, nlinks_now);
+            tally_inline<EVFLAG, NEWTON_PAIR, EXTRA, D2>(ts, is, i, j, jown, linked, ed, rinv,
+                                                         epot, dx, dy, dz, fx, fy, fz, ediss_sum,
+                                                         nlinks_now);
             continue;
           }
         }
@@ -462,7 +467,7 @@ double PairDM2::eval(int dostress)
           const double rsqinv = 1.0 / rsq;
           const double rinv = r * rsqinv;
           const double nx = dx * rinv, ny = dy * rinv, nz = dz * rinv;
-          const double radi = radius[i], radj = radius[j];
+          const double radj = radius[j];
           const double rsum = radi + radj;
           // contact point at r R_i / (R_i + R_j): the middle for equal radii
           const double qi = radi == radj ? 0.5 * r : (rsum > 0.0 ? r * radi / rsum : 0.5 * r);
@@ -565,8 +570,9 @@ double PairDM2::eval(int dostress)
             }
             const double epot = (EVFLAG && eflag)
                 ? fc.alpha * (1.0 - q) * (1.0 - q) + 0.5 * fc.kt * t2 : 0.0;
-            tally_inline<EVFLAG, NEWTON_PAIR, EXTRA>(ts, i, j, jown, true, ed, rinv, epot, dx, dy,
-                                                     dz, fx, fy, fz, ediss_sum, nlinks_now);
+            tally_inline<EVFLAG, NEWTON_PAIR, EXTRA, D2>(ts, is, i, j, jown, true, ed, rinv,
+                                                         epot, dx, dy, dz, fx, fy, fz, ediss_sum,
+                                                         nlinks_now);
             continue;
           }
         }
@@ -588,6 +594,13 @@ double PairDM2::eval(int dostress)
       torque[i][0] += txi;
       torque[i][1] += tyi;
       torque[i][2] += tzi;
+    }
+    if (EXTRA) {
+      if (ts.doatom) {
+        ediss_atom[i] += is.ediss;
+        if (ts.dolinks) nlink_atom[i] += is.nlink;
+      }
+      if (ts.cond) heat_atom[i] += is.heat;
     }
   }
   ediss_cum += ediss_sum;
@@ -1223,7 +1236,7 @@ void PairDM2::conduct(int i, int j, int jown, double rinv)
   const double *temperature = atom->temperature;
   const double d = atom->radius[i] + atom->radius[j];
   const double area = domain->dimension == 3 ? MY_PI4 * d * d : d;
-  const double dq = cond_lambda * (temperature[j] - temperature[i]) * rinv * area * update->dt;
+  const double dq = (cond_lambda * update->dt) * (temperature[j] - temperature[i]) * rinv * area;
   heat_atom[i] += dq;
   if (jown) heat_atom[j] -= dq;
 }

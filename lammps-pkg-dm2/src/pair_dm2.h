@@ -137,10 +137,15 @@ class PairDM2 : public Pair {
     int doatom, dolinks, cond, cond_all, dostress, dim3;
     const int *mask;
     const double *radius, *temperature;
-    double dt;
+    double dt, cond_k;    // cond_k = lambda dt
   };
-  template <int EVFLAG, int NEWTON_PAIR, int EXTRA>
-  void tally_inline(const TallyState &ts, int i, int j, int jown, bool linked, double ed,
+  struct ISide {    // what the pairs of element i add to its per-atom tallies, summed per i
+    double ediss, nlink, heat;
+    double radi, ti;    // radius and temperature of i
+  };
+  template <int EVFLAG, int NEWTON_PAIR, int EXTRA, bool D2>
+  void tally_inline(const TallyState &ts, ISide &is, int i, int j, int jown, bool linked,
+                    double ed,
                     double rinv, double epot, double dx, double dy, double dz, double fx,
                     double fy, double fz, double &ediss_sum, double &nlinks_now);
   template <int HN, bool D2> double dispatch(int dostress);
