@@ -33,11 +33,58 @@ enum HistorySlot {
   NHIST = 9
 };
 
-// The compact layout used when no coefficient set has tangential forces (kt = ct =
-// mu = 0, the paper's model): the tangential slots stay zero there, so only these
-// are stored, in this order. FULL_SLOT[k] is the full-layout slot of compact slot k.
-enum CentralSlot { C_LINK = 0, C_DPL = 1, C_FDX = 2, C_FDY = 3, C_FDZ = 4, NHIST_CENTRAL = 5 };
-constexpr int FULL_SLOT[NHIST_CENTRAL] = {H_LINK, H_DPL, H_FDX, H_FDY, H_FDZ};
+// The layouts of the stored history. The general law works on the full one (NHIST
+// values); a run stores only what it can use: no tangential slots when no coefficient
+// set has tangential forces (kt = ct = mu = 0, the paper's model: they stay zero), no z
+// components in 2D (pair dm2 requires a 2D system to stay in its plane, where they stay
+// zero). Each layout has its own size, so the size of a stored history names its
+// layout (restart files); slot k of a layout is full-layout slot layout_slots(n)[k].
+// The link flag is slot 0 of every layout.
+enum CentralSlot { C_LINK = 0, C_DPL = 1, C_FDX = 2, C_FDY = 3, C_FDZ = 4 };
+enum PlanarSlot { P_LINK = 0, P_DTX = 1, P_DTY = 2, P_DPL = 3, P_GPL = 4, P_FDX = 5, P_FDY = 6 };
+constexpr int NHIST_CENTRAL = 5;       // 3D, central forces only
+constexpr int NHIST_CENTRAL_2D = 4;    // 2D, central forces only
+constexpr int NHIST_2D = 7;            // 2D, full model
+constexpr int SLOTS_FULL[NHIST] = {0, 1, 2, 3, 4, 5, 6, 7, 8};
+constexpr int SLOTS_CENTRAL[NHIST_CENTRAL] = {H_LINK, H_DPL, H_FDX, H_FDY, H_FDZ};
+constexpr int SLOTS_CENTRAL_2D[NHIST_CENTRAL_2D] = {H_LINK, H_DPL, H_FDX, H_FDY};
+constexpr int SLOTS_2D[NHIST_2D] = {H_LINK, H_DTX, H_DTY, H_DPL, H_GPL, H_FDX, H_FDY};
+
+// full-layout slots of the layout of n values, nullptr if no layout has n values
+inline const int *layout_slots(int n)
+{
+  switch (n) {
+    case NHIST: return SLOTS_FULL;
+    case NHIST_CENTRAL: return SLOTS_CENTRAL;
+    case NHIST_CENTRAL_2D: return SLOTS_CENTRAL_2D;
+    case NHIST_2D: return SLOTS_2D;
+    default: return nullptr;
+  }
+}
+
+// the layout a run needs
+inline int layout_size(int dimension, bool central_only)
+{
+  if (dimension == 2) return central_only ? NHIST_CENTRAL_2D : NHIST_2D;
+  return central_only ? NHIST_CENTRAL : NHIST;
+}
+
+// slots that change sign in the partner's copy of the history (vectors of j relative to i)
+inline bool slot_is_vector(int full_slot)
+{
+  return full_slot == H_DTX || full_slot == H_DTY || full_slot == H_DTZ || full_slot == H_FDX ||
+      full_slot == H_FDY || full_slot == H_FDZ;
+}
+
+// history of layout nfrom in layout nto: slots nto lacks are left out, those nfrom lacks
+// are zero (both sizes must name layouts)
+inline void convert_history(const double *src, int nfrom, double *dst, int nto)
+{
+  const int *from = layout_slots(nfrom), *to = layout_slots(nto);
+  double full[NHIST] = {};
+  for (int k = 0; k < nfrom; ++k) full[from[k]] = src[k];
+  for (int k = 0; k < nto; ++k) dst[k] = full[to[k]];
+}
 
 // what happened to the pair's link in this step
 enum Event { EV_NONE = 0, EV_LINK = 1, EV_BREAK_TENSION = 2, EV_BREAK_SHEAR = 3 };

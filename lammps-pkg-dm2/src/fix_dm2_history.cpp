@@ -41,9 +41,10 @@ void FixDM2History::write_restart(FILE *fp)
 /* ----------------------------------------------------------------------
    per-atom data of a restart file, written with dnum_old values per pair:
    an atom's record is [size, npartner, (tag, dnum_old values) x npartner].
-   Converted between the compact and the full layout of pair dm2 when the
-   two differ; the slots the present layout lacks (the tangential ones, zero
-   in a run without tangential forces) are left out.
+   Converted to the layout of this run when the two differ (DM2::layout_slots:
+   each layout has its own size); the slots the present layout lacks (the
+   tangential ones in a run without tangential forces, the z components in
+   2D: zero there) are left out, those the file lacks start at zero.
 ------------------------------------------------------------------------- */
 
 void FixDM2History::unpack_restart(int nlocal, int nth)
@@ -58,10 +59,10 @@ void FixDM2History::unpack_restart(int nlocal, int nth)
     FixNeighHistory::unpack_restart(nlocal, nth);
     return;
   }
-  using namespace DM2;
-  if (!((dold == NHIST && dnum == NHIST_CENTRAL) || (dold == NHIST_CENTRAL && dnum == NHIST)))
+  if (!DM2::layout_slots(dold) || !DM2::layout_slots(dnum))
     error->one(FLERR, "Pair dm2 history in the restart file has {} values per pair; "
-                      "{} or {} expected", dold, (int) NHIST_CENTRAL, (int) NHIST);
+                      "{}, {}, {} or {} expected", dold, (int) DM2::NHIST_CENTRAL_2D,
+               (int) DM2::NHIST_CENTRAL, (int) DM2::NHIST_2D, (int) DM2::NHIST);
 
   if (ipage_atom == nullptr) allocate_pages();
   m += 2;
@@ -71,13 +72,7 @@ void FixDM2History::unpack_restart(int nlocal, int nth)
   valuepartner[nlocal] = dpage_atom->get(dnum * np);
   for (int n = 0; n < np; n++) {
     partner[nlocal][n] = static_cast<tagint>(ubuf(extra[nlocal][m++]).i);
-    double *dst = &valuepartner[nlocal][dnum * n];
-    const double *src = &extra[nlocal][m];
-    for (int k = 0; k < dnum; k++) dst[k] = 0.0;
-    for (int k = 0; k < NHIST_CENTRAL; k++) {
-      if (dnum == NHIST) dst[FULL_SLOT[k]] = src[k];
-      else dst[k] = src[FULL_SLOT[k]];
-    }
+    DM2::convert_history(&extra[nlocal][m], dold, &valuepartner[nlocal][dnum * n], dnum);
     m += dold;
   }
 }
@@ -90,11 +85,12 @@ void FixDM2History::unpack_restart(int nlocal, int nth)
    post_neighbor() (setup of the next run).
 ------------------------------------------------------------------------- */
 
-void FixDM2History::widen(int nnew, const int *map, int nold)
+void FixDM2History::widen(int nnew)
 {
   if (nnew <= dnum) return;
-  if (nold != dnum)
-    error->all(FLERR, "Pair dm2 history: cannot widen {} values per pair as if {}", dnum, nold);
+  const int nold = dnum;
+  if (!DM2::layout_slots(nold) || !DM2::layout_slots(nnew))
+    error->all(FLERR, "Pair dm2 history: cannot widen {} values per pair to {}", nold, nnew);
   if (!packed)
     error->all(FLERR, "Pair dm2 history can only be widened between runs");
 
@@ -127,9 +123,8 @@ void FixDM2History::widen(int nnew, const int *map, int nold)
     valuepartner[i] = dpage_atom->get(dnum * np[i]);
     for (int n = 0; n < np[i]; n++) {
       partner[i][n] = ids[a++];
-      double *dst = &valuepartner[i][dnum * n];
-      for (int k = 0; k < dnum; k++) dst[k] = 0.0;
-      for (int k = 0; k < nold; k++) dst[map[k]] = vals[b++];
+      DM2::convert_history(&vals[b], nold, &valuepartner[i][dnum * n], dnum);
+      b += nold;
     }
   }
   // the per-neighbour arrays (firstvalue) were in the old pages: nothing reads them

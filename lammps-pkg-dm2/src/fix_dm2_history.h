@@ -10,8 +10,8 @@
    so this fix does not re-pack until the next neighbour list is built.
    It also changes the number of values per pair with the data kept: widen()
    between runs, and a restart written with another number is converted as
-   it is read (pair dm2 uses a compact layout for the model without
-   tangential forces, DM2::NHIST_CENTRAL values, and the full one otherwise).
+   it is read (pair dm2 stores only what a run can use: DM2::layout_slots,
+   4 or 7 values per pair in 2D, 5 or 9 in 3D).
    Internal style, created by pair dm2 (not for input decks).
 ------------------------------------------------------------------------- */
 
@@ -39,9 +39,9 @@ class FixDM2History : public FixNeighHistory {
   void write_restart(FILE *) override;
   void unpack_restart(int, int) override;
 
-  // between runs: from the compact layout (nold values per pair) to the full one
-  // (nnew values); old slot k goes to new slot map[k], the others start at zero
-  void widen(int nnew, const int *map, int nold);
+  // between runs: from the present layout to one of nnew values (DM2::layout_slots),
+  // every value kept in its slot, the new slots starting at zero
+  void widen(int nnew);
 
  private:
   int packed;    // 1 while the per-atom arrays are current: before the first neighbour

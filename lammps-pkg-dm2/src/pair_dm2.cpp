@@ -147,6 +147,8 @@ void PairDM2::compute(int eflag, int vflag)
   const int nall = nlocal + atom->nghost;
   const int newton_pair = force->newton_pair;
   const int nclear = newton_pair ? nall : nlocal;
+  // the 2D layouts keep no z components: a 2D system must stay in its plane
+  if (domain->dimension == 2) check_planar();
   if (peratom_flag)
     for (int i = 0; i < nclear; i++) ediss_atom[i] = nlink_atom[i] = heat_atom[i] = 0.0;
 
@@ -160,13 +162,10 @@ void PairDM2::compute(int eflag, int vflag)
   // the steps of a run through the loop with the inline common case
   double nlinks_now = 0.0;
   if (!fastpath || update->setupflag || linkinit_pending) nlinks_now = eval_general(dostress);
-  else if (planar()) {
-    if (nhist == NHIST_CENTRAL) nlinks_now = dispatch<NHIST_CENTRAL, true>(dostress);
-    else nlinks_now = dispatch<NHIST, true>(dostress);
-  } else {
-    if (nhist == NHIST_CENTRAL) nlinks_now = dispatch<NHIST_CENTRAL, false>(dostress);
-    else nlinks_now = dispatch<NHIST, false>(dostress);
-  }
+  else if (nhist == NHIST_CENTRAL_2D) nlinks_now = dispatch<NHIST_CENTRAL_2D, true>(dostress);
+  else if (nhist == NHIST_2D) nlinks_now = dispatch<NHIST_2D, true>(dostress);
+  else if (nhist == NHIST_CENTRAL) nlinks_now = dispatch<NHIST_CENTRAL, false>(dostress);
+  else nlinks_now = dispatch<NHIST, false>(dostress);
 
   if (newton_pair && (peratom_flag || dostress)) {
     reverse_peratom = peratom_flag;
@@ -214,23 +213,32 @@ template <int HN, bool D2> double PairDM2::dispatch(int dostress)
 }
 
 /* ----------------------------------------------------------------------
-   a 2D run whose elements all lie in one plane and move in it (no z velocity,
-   spin about z only), on this rank including ghosts: the loop can leave the
-   z components out (they are zero and stay zero). Checked every step.
+   a 2D run: every element of this rank, ghosts included, lies in one plane and
+   moves in it (no z velocity, spin about z only), as fix enforce2d keeps it.
+   The loop then leaves the z components out (they are zero and stay zero), and
+   the 2D history layouts keep none. Checked every step; an error if not.
 ------------------------------------------------------------------------- */
 
-int PairDM2::planar() const
+void PairDM2::check_planar() const
 {
-  if (domain->dimension != 2) return 0;
   const int nall = atom->nlocal + atom->nghost;
-  if (nall == 0) return 1;
+  if (nall == 0) return;
   // the per-atom arrays are contiguous (3 values per atom): read them flat
   const double *x = atom->x[0], *v = atom->v[0], *omega = atom->omega[0];
   const double z0 = x[2];
   int flat = 1;
   for (int k = 0; k < 3 * nall; k += 3)
     flat &= (x[k + 2] == z0) & (v[k + 2] == 0.0) & (omega[k] == 0.0) & (omega[k + 1] == 0.0);
-  return flat;
+  if (flat) return;
+  for (int i = 0; i < nall; i++)
+    if (x[3 * i + 2] != z0 || v[3 * i + 2] != 0.0 || omega[3 * i] != 0.0 ||
+        omega[3 * i + 1] != 0.0)
+      error->one(FLERR,
+                 "Pair dm2 in 2D: element {} is out of the plane of the others or moves out "
+                 "of it (z {:.8g} vs {:.8g}, vz {:.4g}, spin x {:.4g} y {:.4g}); a 2D system "
+                 "must stay in its plane: start it there (z velocity, x and y spin 0) and keep "
+                 "it there with fix enforce2d",
+                 atom->tag[i], x[3 * i + 2], z0, v[3 * i + 2], omega[3 * i], omega[3 * i + 1]);
 }
 
 double PairDM2::eval_general(int dostress)
@@ -329,10 +337,13 @@ inline void PairDM2::tally_inline(const TallyState &ts, ISide &is, int i, int j,
 template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA, bool D2>
 double PairDM2::eval(int dostress)
 {
-  // history slots of the layout in use (HN = NHIST: full, NHIST_CENTRAL: compact)
+  // history slots of the layout in use (HN values per pair: 4 or 7 in 2D, 5 or 9 in 3D)
+  constexpr bool CENTRAL = HN == NHIST_CENTRAL || HN == NHIST_CENTRAL_2D;
+  static_assert(D2 == (HN == NHIST_CENTRAL_2D || HN == NHIST_2D), "2D layouts go with D2");
   constexpr int S_LINK = H_LINK;
-  constexpr int S_DPL = HN == NHIST ? (int) H_DPL : (int) C_DPL;
-  constexpr int S_FDX = HN == NHIST ? (int) H_FDX : (int) C_FDX;
+  constexpr int S_DPL = CENTRAL ? (int) C_DPL : (D2 ? (int) P_DPL : (int) H_DPL);
+  constexpr int S_FDX = CENTRAL ? (int) C_FDX : (D2 ? (int) P_FDX : (int) H_FDX);
+  constexpr int S_DTX = D2 ? (int) P_DTX : (int) H_DTX;
 
   double **x = atom->x;
   double **v = atom->v;
@@ -405,7 +416,7 @@ double PairDM2::eval(int dostress)
       const int gb = (mol && moli != mol[j]) ? 1 : 0;
       const FastCoeff &fc = frow[2 * jtype + gb];
 
-      if (HN == NHIST_CENTRAL && fc.ok) {
+      if (CENTRAL && fc.ok) {
         // the square root and the reciprocal of r^2 run side by side; 1/r = r / r^2
         // needs no second division after the root
         const double r = sqrt(rsq);
@@ -431,11 +442,12 @@ double PairDM2::eval(int dostress)
             const double fdx = fdr * dx, fdy = fdr * dy, fdz = fdr * dz;
             // damping work of the previous step's second half kick and this one's first
             const double ed = halfdt *
-                (dot3<D2>(hist[S_FDX], hist[S_FDX + 1], hist[S_FDX + 2], dvx, dvy, dvz) +
+                (dot3<D2>(hist[S_FDX], hist[S_FDX + 1], D2 ? 0.0 : hist[S_FDX + 2], dvx, dvy,
+                          dvz) +
                  fdn * vn);
             hist[S_FDX] = fdx;
             hist[S_FDX + 1] = fdy;
-            if (!D2) hist[S_FDX + 2] = fdz;    // stays 0 in a planar system
+            if (!D2) hist[S_FDX + 2] = fdz;    // no z slot in 2D
             if (!touch[jj]) touch[jj] = 1;
 
             const double fr = (fdn - fcen) * rinv;
@@ -457,13 +469,13 @@ double PairDM2::eval(int dostress)
             continue;
           }
         }
-      } else if (HN == NHIST && fc.full && link > 0.5) {
+      } else if (!CENTRAL && fc.full && link > 0.5) {
         // a link of the full model (shear resistance, tangential damping) that stays
         // elastic: rmin < r <= min(rmax, rs), no plastic stretch, the shear spring below
         // its yield strain after this step's increment. Same steps as the general law;
         // the history is written only once the pair is known to stay in this state.
         const double r = sqrt(rsq);
-        if ((r > fc.rmin) & (r <= fc.rhi) & (hist[H_DPL] == 0.0)) {
+        if ((r > fc.rmin) & (r <= fc.rhi) & (hist[S_DPL] == 0.0)) {
           const double rsqinv = 1.0 / rsq;
           const double rinv = r * rsqinv;
           const double nx = dx * rinv, ny = dy * rinv, nz = dz * rinv;
@@ -493,7 +505,7 @@ double PairDM2::eval(int dostress)
           const double vtx = vsx - vnn * nx, vty = vsy - vnn * ny, vtz = vsz - vnn * nz;
           // the shear spring turned into the present tangent plane, length kept, plus
           // this step's tangential motion
-          double tx = hist[H_DTX], ty = hist[H_DTY], tz = D2 ? 0.0 : hist[H_DTZ];
+          double tx = hist[S_DTX], ty = hist[S_DTX + 1], tz = D2 ? 0.0 : hist[S_DTX + 2];
           const double mag2 = dot3<D2>(tx, ty, tz, tx, ty, tz);
           if (D2 && mag2 > 0.0) {
             // in the plane the tangent is e = z x n: the spring turned into it with its length
@@ -529,17 +541,18 @@ double PairDM2::eval(int dostress)
             // damping work of the previous step's second half kick and this one's first: at
             // the contact point when the damping has a tangential part (ct > 0), else on
             // the translational velocities (a central force has no torque), as the law
-            const double wprev = fc.ct > 0.0
-                ? dot3<D2>(hist[H_FDX], hist[H_FDY], hist[H_FDZ], vsx, vsy, vsz)
-                : dot3<D2>(hist[H_FDX], hist[H_FDY], hist[H_FDZ], dvx, dvy, dvz);
+            const double fpx = hist[S_FDX], fpy = hist[S_FDX + 1],
+                         fpz = D2 ? 0.0 : hist[S_FDX + 2];
+            const double wprev = fc.ct > 0.0 ? dot3<D2>(fpx, fpy, fpz, vsx, vsy, vsz)
+                                             : dot3<D2>(fpx, fpy, fpz, dvx, dvy, dvz);
             const double ed = halfdt * (wprev + dot3<D2>(fdx, fdy, fdz, vsx, vsy, vsz));
-            hist[H_DTX] = tx;
-            hist[H_DTY] = ty;
-            hist[H_FDX] = fdx;
-            hist[H_FDY] = fdy;
-            if (!D2) {    // they stay 0 in a planar system
-              hist[H_DTZ] = tz;
-              hist[H_FDZ] = fdz;
+            hist[S_DTX] = tx;
+            hist[S_DTX + 1] = ty;
+            hist[S_FDX] = fdx;
+            hist[S_FDX + 1] = fdy;
+            if (!D2) {    // no z slots in 2D
+              hist[S_DTX + 2] = tz;
+              hist[S_FDX + 2] = fdz;
             }
             if (!touch[jj]) touch[jj] = 1;
 
@@ -590,7 +603,7 @@ double PairDM2::eval(int dostress)
     f[i][0] += fxi;
     f[i][1] += fyi;
     f[i][2] += fzi;
-    if (HN == NHIST) {
+    if (!CENTRAL) {
       torque[i][0] += txi;
       torque[i][1] += tyi;
       torque[i][2] += tzi;
@@ -676,10 +689,10 @@ int PairDM2::pair_general(int i, int j, int gb, const Coeffs &c, double rsq, dou
   if (nhist == NHIST) {
     compute_pair_general(c, s, hist, out);
   } else {
-    double full[NHIST] = {};
-    for (int k = 0; k < NHIST_CENTRAL; ++k) full[FULL_SLOT[k]] = hist[k];
+    double full[NHIST];
+    convert_history(hist, nhist, full, NHIST);
     compute_pair_general(c, s, full, out);
-    for (int k = 0; k < NHIST_CENTRAL; ++k) hist[k] = full[FULL_SLOT[k]];
+    convert_history(full, NHIST, hist, nhist);
   }
   touch = out.active;
   if (!out.active && out.ediss == 0.0) return 0;
@@ -917,12 +930,13 @@ void PairDM2::init_style()
   // forces, else the full one. A history made compact (an earlier run in this process)
   // is widened in place when tangential forces are switched on; a restart written with
   // the other layout is converted as it is read (FixDM2History)
-  int need = NHIST_CENTRAL;
+  bool central = true;
   for (int i = 1; i <= atom->ntypes; i++)
     for (int j = i; j <= atom->ntypes; j++)
       if (setflag[i][j])
         for (int gb = 0; gb < 2; gb++)
-          if (!coeff_table[index(i, j, gb)].central_only) need = NHIST;
+          if (!coeff_table[index(i, j, gb)].central_only) central = false;
+  const int need = layout_size(domain->dimension, central);
   if (fix_history == nullptr) {
     nhist = need;
     auto cmd = fmt::format("NEIGH_HISTORY_DM2 all DM2_NEIGH_HISTORY {}", nhist);
@@ -935,9 +949,10 @@ void PairDM2::init_style()
     if (!fix_history) error->all(FLERR, "Could not find pair dm2 fix neigh history ID");
     fix_history->use_bit_flag = 0;
     nhist = fix_history->get_dnum();
+    // only a central layout is widened, to the full one of the dimension (never narrowed)
     if (need > nhist) {
-      fix_history->widen(NHIST, FULL_SLOT, NHIST_CENTRAL);
-      nhist = NHIST;
+      fix_history->widen(need);
+      nhist = need;
     }
   }
 
@@ -1091,23 +1106,8 @@ void PairDM2::read_restart_settings(FILE *fp)
 
 void PairDM2::transfer_history(double *source, double *target, int, int)
 {
-  if (nhist == NHIST_CENTRAL) {
-    target[C_LINK] = source[C_LINK];
-    target[C_DPL] = source[C_DPL];
-    target[C_FDX] = -source[C_FDX];
-    target[C_FDY] = -source[C_FDY];
-    target[C_FDZ] = -source[C_FDZ];
-    return;
-  }
-  target[H_LINK] = source[H_LINK];
-  target[H_DTX] = -source[H_DTX];
-  target[H_DTY] = -source[H_DTY];
-  target[H_DTZ] = -source[H_DTZ];
-  target[H_DPL] = source[H_DPL];
-  target[H_GPL] = source[H_GPL];
-  target[H_FDX] = -source[H_FDX];
-  target[H_FDY] = -source[H_FDY];
-  target[H_FDZ] = -source[H_FDZ];
+  const int *slot = layout_slots(nhist);
+  for (int k = 0; k < nhist; ++k) target[k] = slot_is_vector(slot[k]) ? -source[k] : source[k];
 }
 
 /* ----------------------------------------------------------------------
@@ -1141,10 +1141,7 @@ double PairDM2::single(int i, int j, int itype, int jtype, double rsq, double, d
         }
     }
   }
-  if (nhist == NHIST)
-    for (int k = 0; k < NHIST; ++k) hist[k] = stored[k];
-  else
-    for (int k = 0; k < NHIST_CENTRAL; ++k) hist[FULL_SLOT[k]] = stored[k];
+  convert_history(stored, nhist, hist, NHIST);
 
   double **x = atom->x;
   PairState s;

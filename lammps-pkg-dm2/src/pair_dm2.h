@@ -114,7 +114,7 @@ class PairDM2 : public Pair {
 
   class FixDummy *fix_dummy;
   class FixDM2History *fix_history;
-  int nhist;    // history values per pair: DM2::NHIST or DM2::NHIST_CENTRAL
+  int nhist;    // history values per pair: the size of a layout (DM2::layout_slots)
 
   int nmax;
   double ediss_cum;               // cumulative dissipated energy of this rank's pairs
@@ -150,7 +150,7 @@ class PairDM2 : public Pair {
                     double fy, double fz, double &ediss_sum, double &nlinks_now);
   template <int HN, bool D2> double dispatch(int dostress);
   template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA, bool D2> double eval(int dostress);
-  int planar() const;
+  void check_planar() const;
   double eval_general(int dostress);
   int pair_general(int i, int j, int gb, const DM2::Coeffs &c, double rsq, double dx, double dy,
                    double dz, double *hist, int &touch, double *fi, double &nlinks_now,

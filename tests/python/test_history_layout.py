@@ -1,6 +1,7 @@
-"""pair dm2 keeps 5 history values per pair (link, plastic stretch, previous damping force) while
-no coefficient set has tangential forces, and the full 9 otherwise (doc/pair_dm2.rst,
-"History"). The layout is storage only: these tests run the same lattice with both layouts and
+"""pair dm2 keeps only the history values a run can use: in 2D 4 per pair (link, plastic
+stretch, previous damping force) while no coefficient set has tangential forces and 7 otherwise
+(shear spring, plastic shear strain too), in 3D 5 and 9 (the z components too); doc/pair_dm2.rst,
+"Restart info". The layout is storage only: these tests run the same lattice with both layouts and
 across every change between them (in one process, between runs; through a restart, either way)
 and ask for the same trajectory.
 
@@ -109,3 +110,22 @@ def test_layouts_give_the_same_run_and_every_change_between_them_keeps_the_state
     assert_same(q2, f["q2"], ref, tmp_path / "ref.dump", counters=False)
     d_q, d_ref = last_thermo(q2.log)[1], last_thermo(ref.log)[1]
     assert d_ref > 0 and abs(d_q - d_ref) <= 1.0e-12 * d_ref
+
+
+def test_a_2d_system_that_leaves_its_plane_is_an_error(run_lmp):
+    """The 2D layouts keep no z components (4 or 7 values per pair): pair dm2 stops a 2D run
+    in which an element moves out of the plane instead of dropping what it would need. Without
+    fix enforce2d, one element given a spin about x (LAMMPS itself refuses a z velocity in 2D)
+    must stop the run, naming that element."""
+    deck = (hex_lattice(8, 6).replace("fix 2d all enforce2d\n", "")
+            + f"timestep {DT}\n"
+            "set atom 17 omega 1.0e3 0.0 0.0\nrun 10\n")
+    run = run_lmp(deck)
+    assert run.returncode != 0
+    text = run.log + run.stdout
+    assert "Pair dm2 in 2D: element 17 is out of the plane" in text, text[-2000:]
+    assert "fix enforce2d" in text
+    # a spin about z (in the plane) runs
+    ok = run_lmp(hex_lattice(8, 6) + f"timestep {DT}\n"
+                 "set atom 17 omega 0.0 0.0 1.0e3\nrun 10\n").check()
+    assert "Loop time" in ok.log
