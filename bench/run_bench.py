@@ -21,7 +21,8 @@ neighbor 2e-7 bin, fix nve/sphere disc (nve for lj), fix enforce2d, units si, pe
   gran       pair gran/hooke/history, diameter 1.01 d (touching the 6 neighbours), kn = U''(r0)
   bpm        bond bpm/spring + pair bpm/spring, bonds between nearest neighbours
 
-and dm2 on 2 MPI ranks (--np2, default dm2_paper and dm2_full). For each run: time per
+and on 2 MPI ranks (--np2, default dm2_paper, dm2_full, and lj, gran as the reference of what
+the machine allows: mpirun --bind-to core, --bind). For each run: time per
 atom-step of the Pair section (Pair + Bond for BPM) and of the whole step (Loop time), the
 sections of LAMMPS's "MPI task timing breakdown", LAMMPS's "Per MPI rank memory allocation"
 and the max RSS of the largest process.
@@ -470,6 +471,10 @@ def ratios(summary):
             row["values"]["speedup_2ranks_full"] = f["loop_s"] / get("dm2_full", 2)["loop_s"]
         if f:
             row["values"]["bytes_per_element"] = f["lammps_bytes_per_element"]
+        # the stock styles' own 2-rank speed-ups (--np2 with lj, gran): what the machine allows
+        row["stock_speedup"] = {stock: get(stock)["loop_s"] / get(stock, 2)["loop_s"]
+                                for stock in ("lj", "gran", "bpm")
+                                if get(stock) and get(stock, 2)}
         row["vs_baseline"] = {}
         for cfg in ("dm2_paper", "dm2_full"):
             for np_ in (1, 2):
@@ -521,6 +526,10 @@ def fmt_ratios(rows, summary):
             lines.append("  against each stock style (Pair; whole step):  "
                          + "   ".join(f"{k} {v['pair']:.2f}; {v['step']:.2f}"
                                       for k, v in row["vs_stock"].items()))
+        if row.get("stock_speedup"):
+            lines.append("  2-rank speed-up of the stock styles on this machine (reference, no "
+                         "target):  " + "   ".join(f"{SHORT[k]} {v:.2f}"
+                                                  for k, v in row["stock_speedup"].items()))
         if row.get("vs_baseline"):
             lines.append("  this plugin / the baseline plugin (Pair; whole step):  "
                          + "   ".join(f"{k} {v['pair']:.2f}; {v['step']:.2f}"
@@ -652,8 +661,9 @@ def main(argv=None):
                     help="sizes 1e4 1e5, 200 steps, 1 round (about a minute)")
     ap.add_argument("--configs", default=",".join(CONFIGS),
                     help=f"comma-separated subset of {','.join(CONFIGS)}")
-    ap.add_argument("--np2", default="dm2_paper,dm2_full",
-                    help="configurations also run on 2 MPI ranks ('' for none)")
+    ap.add_argument("--np2", default="dm2_paper,dm2_full,lj,gran",
+                    help="configurations also run on 2 MPI ranks ('' for none; the stock styles' "
+                    "speed-ups are printed as the machine's reference)")
     ap.add_argument("--geometries", default="lattice,poly",
                     help="lattice and/or poly (the polycrystal, if a specimen exists)")
     ap.add_argument("--polycrystal", help="data file of the polycrystal specimen (atom_style "
