@@ -337,6 +337,7 @@ inline void PairDM2::tally_inline(const TallyState &ts, ISide &is, int i, int j,
 template <int EVFLAG, int NEWTON_PAIR, int HN, int EXTRA, bool D2>
 double PairDM2::eval(int dostress)
 {
+  constexpr int PREFETCH_AHEAD = 4;
   // history slots of the layout in use (HN values per pair: 4 or 7 in 2D, 5 or 9 in 3D)
   constexpr bool CENTRAL = HN == NHIST_CENTRAL || HN == NHIST_CENTRAL_2D;
   static_assert(D2 == (HN == NHIST_CENTRAL_2D || HN == NHIST_2D), "2D layouts go with D2");
@@ -389,6 +390,15 @@ double PairDM2::eval(int dostress)
     const int jnum = numneigh[i];
     int *touch = firsttouch[i];
     double *allhist = firsthist[i];
+    // the history of an element a few ahead, on its way into the cache while this one
+    // is done (it is read and written in list order, but from pages the hardware
+    // prefetcher does not follow across)
+    if (ii + PREFETCH_AHEAD < inum) {
+      const int ia = ilist[ii + PREFETCH_AHEAD];
+      const char *h = reinterpret_cast<const char *>(firsthist[ia]);
+      const int bytes = numneigh[ia] * HN * (int) sizeof(double);
+      for (int b = 0; b < bytes; b += 64) __builtin_prefetch(h + b, 1, 3);
+    }
     const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
     const double vxi = v[i][0], vyi = v[i][1], vzi = v[i][2];
     const FastCoeff *frow = ftable + 2 * itype * ntp1;
