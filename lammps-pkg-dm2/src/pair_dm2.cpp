@@ -55,6 +55,7 @@ PairDM2::PairDM2(LAMMPS *lmp) : Pair(lmp)
   fastpath = 1;
   contactsq = nullptr;
   linkinit_pending = linkinit_done = 0;
+  enforce2d_all = 0;
   gb_used = 0;
   ntp1 = 0;
   nmax = 0;
@@ -147,8 +148,11 @@ void PairDM2::compute(int eflag, int vflag)
   const int nall = nlocal + atom->nghost;
   const int newton_pair = force->newton_pair;
   const int nclear = newton_pair ? nall : nlocal;
-  // the 2D layouts keep no z components: a 2D system must stay in its plane
-  if (domain->dimension == 2) check_planar();
+  // the 2D layouts keep no z components: a 2D system must stay in its plane. With fix
+  // enforce2d on every element it stays there once it is: checked when the run starts
+  // and when ghosts are made anew (reneighbouring), else every step
+  if (domain->dimension == 2 && (!enforce2d_all || update->setupflag || neighbor->ago == 0))
+    check_planar();
   if (peratom_flag)
     for (int i = 0; i < nclear; i++) ediss_atom[i] = nlink_atom[i] = heat_atom[i] = 0.0;
 
@@ -216,7 +220,8 @@ template <int HN, bool D2> double PairDM2::dispatch(int dostress)
    a 2D run: every element of this rank, ghosts included, lies in one plane and
    moves in it (no z velocity, spin about z only), as fix enforce2d keeps it.
    The loop then leaves the z components out (they are zero and stay zero), and
-   the 2D history layouts keep none. Checked every step; an error if not.
+   the 2D history layouts keep none. An error if not (PairDM2::compute says when
+   it is checked).
 ------------------------------------------------------------------------- */
 
 void PairDM2::check_planar() const
@@ -912,6 +917,11 @@ void PairDM2::coeff(int narg, char **arg)
 
 void PairDM2::init_style()
 {
+  // fix enforce2d on group all keeps a 2D system in its plane (check_planar)
+  enforce2d_all = 0;
+  for (const auto &fix : modify->get_fix_by_style("^enforce2d"))
+    if (fix->igroup == 0) enforce2d_all = 1;
+
   if (!atom->radius_flag || !atom->rmass_flag || !atom->omega_flag || !atom->torque_flag)
     error->all(FLERR, "Pair style dm2 requires atom attributes radius, rmass, omega and torque "
                       "(atom_style sphere)");

@@ -89,6 +89,7 @@ class PairDM2 : public Pair {
   int fastpath;    // 1: the inline loop for the common states; 0: the general law for all
   double **contactsq;    // r0^2 of each type pair: unlinked pairs interact only inside
   int linkinit_pending;    // link/init requested and not yet applied
+  int enforce2d_all;       // a fix enforce2d acts on every element
   int linkinit_done;       // the initial links were made (kept in restarts)
   int gb_used;             // a gb/ keyword was given for some type pair
 
