@@ -446,8 +446,9 @@ double PairDM2::eval(int dostress)
           const double q = fc.r0 * rinv;
           const double fcen = fc.fpre * q * q * (q - 1.0);
           // a temperature-dependent yield force (tmelt > 0): below it or the general law
-          if (fc.tmelt <= 0.0 || !linked || fcen >= 0.0 ||
-              -fcen <= yield_cap(fc, temperature[i], temperature[j])) {
+          // (compression or tension is as likely: tested without a branch)
+          if (fc.tmelt <= 0.0 || !linked ||
+              ((fcen >= 0.0) | (-fcen <= yield_cap(fc, temperature[i], temperature[j])))) {
             const double dvx = v[j][0] - vxi;
             const double dvy = v[j][1] - vyi;
             const double dvz = D2 ? 0.0 : v[j][2] - vzi;
@@ -525,8 +526,9 @@ double PairDM2::eval(int dostress)
           if (D2 && mag2 > 0.0) {
             // in the plane the tangent is e = z x n: the spring turned into it with its length
             // kept is sign(dt . e) |dt| e (what the projection and rescaling below give)
+            // without a branch: the sign of dt . e is that of the spring, either way as often
             const double te = ty * nx - tx * ny;
-            const double sl = te > 0.0 ? sqrt(mag2) : (te < 0.0 ? -sqrt(mag2) : 0.0);
+            const double sl = std::copysign(sqrt(mag2), te) * (te != 0.0 ? 1.0 : 0.0);
             tx = -sl * ny;
             ty = sl * nx;
           } else if (mag2 > 0.0) {
@@ -547,9 +549,10 @@ double PairDM2::eval(int dostress)
           const double q = fc.r0 * rinv;
           const double fcen = fc.fpre * q * q * (q - 1.0);
           const double t2 = dot3<D2>(tx, ty, tz, tx, ty, tz);
+          // (compression or tension is as likely: tested without a branch)
           if ((fc.gammay < 0.0 || t2 <= lim * lim) &&
-              (fc.tmelt <= 0.0 || fcen >= 0.0 ||
-               -fcen <= yield_cap(fc, temperature[i], temperature[j]))) {
+              (fc.tmelt <= 0.0 ||
+               ((fcen >= 0.0) | (-fcen <= yield_cap(fc, temperature[i], temperature[j]))))) {
             const double fdn = fc.cn * vnn;
             const double fdx = fdn * nx + fc.ct * vtx, fdy = fdn * ny + fc.ct * vty,
                          fdz = fdn * nz + fc.ct * vtz;
