@@ -86,7 +86,10 @@ def test_bench_tiny_lattice_every_configuration(repo_root, dm2_env, tmp_path):
     assert all(c["passed"] for c in res["force_check"])
     assert "inline loop vs general law" in text
     runs = {(r["config"], r["np"]): r for r in res["runs"]}
-    assert set(runs) == {(c, 1) for c in BENCH_CONFIGS} | {("dm2_paper", 2), ("dm2_full", 2)}
+    # dm2 on 2 ranks, and the stock lj/cut and gran/hooke/history as the machine's reference
+    assert set(runs) == {(c, 1) for c in BENCH_CONFIGS} | {
+        (c, 2) for c in ("dm2_paper", "dm2_full", "lj", "gran")}
+    assert "2-rank speed-up of the stock styles on this machine" in text
     for (cfg, np_), r in runs.items():
         assert r["steps"] == 20 and r["nprocs"] == np_
         assert 250 <= r["natoms"] <= 350
