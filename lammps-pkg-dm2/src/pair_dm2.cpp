@@ -373,7 +373,6 @@ double PairDM2::eval(int dostress)
   ts.mask = atom->mask;
   ts.radius = atom->radius;
   ts.temperature = atom->temperature;
-  ts.dt = dt;
   ts.cond_k = cond_lambda * dt;
   const double halfdt = 0.5 * dt;
   const int eflag = eflag_either;

@@ -138,7 +138,7 @@ class PairDM2 : public Pair {
     int doatom, dolinks, cond, cond_all, dostress, dim3;
     const int *mask;
     const double *radius, *temperature;
-    double dt, cond_k;    // cond_k = lambda dt
+    double cond_k;    // lambda dt
   };
   struct ISide {    // what the pairs of element i add to its per-atom tallies, summed per i
     double ediss, nlink, heat;
