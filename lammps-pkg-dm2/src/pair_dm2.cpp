@@ -44,7 +44,7 @@ PairDM2::PairDM2(LAMMPS *lmp) : Pair(lmp)
   nondefault_history_transfer = 1;    // link flag and plastic values are not negated
   comm_reverse = 3 + 9;    // dissipation, links, conducted heat, and the stress when requested
 
-  single_extra = 1;
+  single_extra = 3;    // linked, touching (unlinked, r <= r0), open (unlinked, r > r0)
   svector = new double[single_extra];
   nextra = NPVECTOR;
   pvector = new double[nextra];
@@ -1135,14 +1135,18 @@ void PairDM2::transfer_history(double *source, double *target, int, int)
 /* ----------------------------------------------------------------------
    force and energy of one pair in its present state, history left unchanged
    fforce: central + normal damping force along del = x_i - x_j, divided by r
-   svector[0]: 1 if linked
+   svector: the state of the pair, exactly one of the three is 1
+     [0] linked
+     [1] touching: unlinked and in contact (r <= r0), the repulsive contact force acts
+     [2] open: unlinked and r > r0 (within the cutoff, no interaction)
 ------------------------------------------------------------------------- */
 
 double PairDM2::single(int i, int j, int itype, int jtype, double rsq, double, double,
                        double &fforce)
 {
   fforce = 0.0;
-  svector[0] = 0.0;
+  svector[0] = svector[1] = 0.0;
+  svector[2] = 1.0;
   double hist[NHIST] = {}, stored[NHIST] = {};
 
   // find the stored history of the pair in the half list (either direction)
@@ -1184,12 +1188,16 @@ double PairDM2::single(int i, int j, int itype, int jtype, double rsq, double, d
 
   PairResult out;
   compute_pair(coeff_table[index(itype, jtype, gb)], s, hist, out);
+  // the state as the law leaves it: a pair that links at r <= rmin is linked; an unlinked pair
+  // is active exactly when r <= r0 of its coefficient set (a link past rmax breaks: open)
+  svector[0] = out.linked ? 1.0 : 0.0;
+  svector[1] = (!out.linked && out.active) ? 1.0 : 0.0;
+  svector[2] = (!out.linked && !out.active) ? 1.0 : 0.0;
   if (!out.active) return 0.0;
   // component of the force on i along n = (x_j - x_i)/r, turned into LAMMPS' fforce
   double fn = 0.0;
   for (int k = 0; k < 3; ++k) fn += out.f[k] * s.del[k];
   fforce = -fn / rsq;
-  svector[0] = out.linked;
   return out.epot;
 }
 
