@@ -117,7 +117,9 @@ static inline bool central_pair(const Coeffs &c, const PairState &s, double *his
   for (int k = 0; k < 3; ++k) vs[k] = s.vj[k] - s.vi[k] - wxn[k];
   const double vnn = dot3(vs, nv);
   const double fdprev[3] = {hist[H_FDX], hist[H_FDY], hist[H_FDZ]};
-  const double fdn = c.cn * vnn;
+  // an unlinked contact does not pull: its damping is at most the repulsion fc >= 0
+  double fdn = c.cn * vnn;
+  if (!linked && c.limit_damping && fdn > fc) fdn = fc;
   const double fdamp[3] = {fdn * nv[0], fdn * nv[1], fdn * nv[2]};
   // the previous damping force was central (through both centres): no torque, so its
   // work is done on the relative translational velocity only
@@ -288,9 +290,15 @@ void compute_pair_general(const Coeffs &c, const PairState &s, double *hist, Pai
     epot = central_energy(c, r);
   }
 
+  // central damping: an unlinked contact (fc >= 0, the repulsive branch) does not pull, so
+  // with contact/damping limited its damping is at most fc and the normal force fc - fdn
+  // stays >= 0; links are never limited (they carry tension)
+  double fdn = c.cn * vnn;
+  if (!linked && c.limit_damping && fdn > fc) fdn = fc;
+
   // Coulomb friction of an unlinked contact caps its spring at mu |F_n|
   if (!linked && spring) {
-    double fnormal = fc - c.cn * vnn;    // repulsive normal force on the pair
+    double fnormal = fc - fdn;    // repulsive normal force on the pair (>= 0 when limited)
     if (fnormal < 0.0) fnormal = 0.0;
     const double lim = c.mu * fnormal / c.kt;
     const double mag = std::sqrt(dot3(dt, dt));
@@ -304,7 +312,8 @@ void compute_pair_general(const Coeffs &c, const PairState &s, double *hist, Pai
   // damping at the contact point, Eqs. (6) and (14); its dissipation is the
   // work of the half kicks of this and last step's damping force (see wprev)
   double fdamp[3];
-  for (int k = 0; k < 3; ++k) fdamp[k] = c.cn * vnn * nv[k] + c.ct * vt[k];
+  // (the damping force applied, limited or not, is the one tallied and stored)
+  for (int k = 0; k < 3; ++k) fdamp[k] = fdn * nv[k] + c.ct * vt[k];
   const double wfirst = (s.setup ? 0.25 : 0.5) * s.dt * dot3(fdamp, vs);
   out.ediss += wprev + wfirst;
   if (s.setup)
@@ -313,7 +322,7 @@ void compute_pair_general(const Coeffs &c, const PairState &s, double *hist, Pai
   // assemble: force on i, torques from the tangential part
   double ftan[3];
   for (int k = 0; k < 3; ++k) ftan[k] = c.ct * vt[k] + c.kt * dt[k];
-  const double fnorm = c.cn * vnn - fc;
+  const double fnorm = fdn - fc;
   for (int k = 0; k < 3; ++k) out.f[k] = fnorm * nv[k] + ftan[k];
   double nxf[3];
   cross3(nv, ftan, nxf);

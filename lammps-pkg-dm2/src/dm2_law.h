@@ -105,6 +105,10 @@ struct Coeffs {
   // tension yield
   double rs = -1.0;      // distance at which the tension plateau starts; < 0: rmax
   double tmelt = 0.0;    // temperature where the yield force vanishes; 0: no T dependence
+  // central damping of an unlinked contact limited so that its normal force never pulls:
+  // applied c_n v_n at most the repulsive central force (pair_style keyword contact/damping,
+  // limited = true, the default; full = false, c_n v_n unlimited). Links are never limited.
+  bool limit_damping = true;
 
   // derived by setup()
   double fpre = 0.0;     // alpha m n / (r0 (n - m))

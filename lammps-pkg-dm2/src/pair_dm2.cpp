@@ -53,6 +53,7 @@ PairDM2::PairDM2(LAMMPS *lmp) : Pair(lmp)
   cut_global = 0.0;
   rlink = 0.0;
   fastpath = 1;
+  damp_full = 0;
   contactsq = nullptr;
   linkinit_pending = linkinit_done = 0;
   enforce2d_all = 0;
@@ -195,7 +196,8 @@ void PairDM2::compute(int eflag, int vflag)
    the pair loop. A pair of a coefficient set without tangential forces (the
    paper's model) that stays inside its state (linked with rmin < r <= rmax,
    no plastic stretch and below the yield force; or an unlinked contact with
-   rmin < r <= r0) is done inline here: central force and central damping, no
+   rmin < r <= r0) is done inline here: central force and central damping (that of an
+   unlinked contact limited to its repulsion with contact/damping limited), no
    spin (a central force has no torque, and the central component of the
    contact-point velocity does not depend on spin). Every other pair goes
    through the general law (pair_general()). Both give the same results to
@@ -452,7 +454,11 @@ double PairDM2::eval(int dostress)
             const double dvy = v[j][1] - vyi;
             const double dvz = D2 ? 0.0 : v[j][2] - vzi;
             const double vn = dot3<D2>(dvx, dvy, dvz, dx, dy, dz) * rinv;
-            const double fdn = fc.cn * vn;
+            // contact/damping limited: an unlinked contact does not pull, its damping is at
+            // most the repulsion fcen >= 0 (links are not limited)
+            const double fdn0 = fc.cn * vn;
+            const double fdcap = (linked || !fc.dlimit) ? BIG : fcen;
+            const double fdn = fdn0 > fdcap ? fdcap : fdn0;
             const double fdr = fdn * rinv;
             const double fdx = fdr * dx, fdy = fdr * dy, fdz = fdr * dz;
             // damping work of the previous step's second half kick and this one's first
@@ -651,6 +657,7 @@ void PairDM2::build_fast_table()
     FastCoeff &f = fast_table[k];
     const bool simple = c.alpha > 0.0 && c.m1n2;
     f.ok = (simple && c.central_only) ? 1 : 0;
+    f.dlimit = c.limit_damping ? 1 : 0;
     // links with a shear spring (kt > 0), with or without tangential damping
     f.full = (simple && !c.central_only && c.kt > 0.0) ? 1 : 0;
     f.ct = c.ct;
@@ -775,7 +782,7 @@ int PairDM2::pair_general(int i, int j, int gb, const Coeffs &c, double rsq, dou
 }
 
 /* ----------------------------------------------------------------------
-   pair_style dm2 cutoff [link/init rlink]
+   pair_style dm2 cutoff [link/init rlink] [fastpath yes|no] [contact/damping limited|full]
 ------------------------------------------------------------------------- */
 
 void PairDM2::settings(int narg, char **arg)
@@ -783,6 +790,7 @@ void PairDM2::settings(int narg, char **arg)
   if (narg < 1) utils::missing_cmd_args(FLERR, "pair_style dm2", error);
   cut_global = utils::numeric(FLERR, arg[0], false, lmp);
   fastpath = 1;
+  damp_full = 0;
   if (cut_global <= 0.0)
     error->all(FLERR, "Pair style dm2 cutoff must be > 0, got {}", arg[0]);
 
@@ -808,11 +816,21 @@ void PairDM2::settings(int narg, char **arg)
       if (iarg + 2 > narg) utils::missing_cmd_args(FLERR, "pair_style dm2 fastpath", error);
       fastpath = utils::logical(FLERR, arg[iarg + 1], false, lmp);
       iarg += 2;
+    } else if (strcmp(arg[iarg], "contact/damping") == 0) {
+      if (iarg + 2 > narg)
+        utils::missing_cmd_args(FLERR, "pair_style dm2 contact/damping", error);
+      if (strcmp(arg[iarg + 1], "limited") == 0) damp_full = 0;
+      else if (strcmp(arg[iarg + 1], "full") == 0) damp_full = 1;
+      else
+        error->all(FLERR, "Pair style dm2 contact/damping must be limited or full, got {}",
+                   arg[iarg + 1]);
+      iarg += 2;
     } else {
-      error->all(FLERR, "Unknown pair_style dm2 keyword {}: allowed are link/init and fastpath",
-                 arg[iarg]);
+      error->all(FLERR, "Unknown pair_style dm2 keyword {}: allowed are link/init, fastpath "
+                        "and contact/damping", arg[iarg]);
     }
   }
+  apply_damping_mode();
 
   // a later cutoff must still cover every rmax set before
   if (allocated) {
@@ -893,6 +911,7 @@ void PairDM2::coeff(int narg, char **arg)
   if (gb_gammay >= 0.0) g.gammay = gb_gammay;
   if (gb_gammares >= 0.0) g.gammares = gb_gammares;
 
+  c.limit_damping = g.limit_damping = !damp_full;
   const char *msg = c.setup();
   if (msg) error->all(FLERR, "Pair_coeff dm2 {} {}: {}", arg[0], arg[1], msg);
   msg = g.setup();
@@ -943,6 +962,7 @@ void PairDM2::init_style()
                             "fix property/atom temperature ghost yes (or fix dm2/heat)");
       }
 
+  apply_damping_mode();
   fast_table.clear();    // coefficients may have changed: rebuilt at the next compute
 
   // a plain half list out to the cutoff; every pair in it may keep history
@@ -1016,6 +1036,17 @@ void PairDM2::check_timestep()
   if (update->dt > SAFE_DT_FRACTION * dt_crit && comm->me == 0)
     error->warning(FLERR, "Pair dm2: time step {:.4g} exceeds {} of the stable bound {:.4g}",
                    update->dt, SAFE_DT_FRACTION, dt_crit);
+}
+
+/* ----------------------------------------------------------------------
+   the contact/damping setting of pair_style into every coefficient set, where the law
+   (dm2_law.cpp) and the inline loop (through the fast table) read it
+------------------------------------------------------------------------- */
+
+void PairDM2::apply_damping_mode()
+{
+  for (auto &c : coeff_table) c.limit_damping = !damp_full;
+  fast_table.clear();
 }
 
 /* ---------------------------------------------------------------------- */
@@ -1096,7 +1127,16 @@ void PairDM2::read_restart(FILE *fp)
         unpack_coeffs(buf + NCOEFF, coeff_table[index(i, j, 1)]);
       }
     }
+  apply_damping_mode();
 }
+
+/* ----------------------------------------------------------------------
+   the settings: cutoff, link/init distance, whether the initial links were made, and one int
+   that holds gb_used in bit 0 and the contact/damping setting in bits 1-2 (1 limited, 2 full).
+   Files written before contact/damping existed have 0 there (gb_used was 0 or 1): they are
+   read with the default, limited. The layout of the file is otherwise unchanged, so old and
+   new files are read alike (LAMMPS' restart sections carry no size to grow them by).
+------------------------------------------------------------------------- */
 
 void PairDM2::write_restart_settings(FILE *fp)
 {
@@ -1104,22 +1144,29 @@ void PairDM2::write_restart_settings(FILE *fp)
   fwrite(&rlink, sizeof(double), 1, fp);
   const int done = linkinit_done || linkinit_pending ? 1 : 0;
   fwrite(&done, sizeof(int), 1, fp);
-  fwrite(&gb_used, sizeof(int), 1, fp);
+  const int flags = (gb_used ? 1 : 0) | ((damp_full ? 2 : 1) << 1);
+  fwrite(&flags, sizeof(int), 1, fp);
 }
 
 void PairDM2::read_restart_settings(FILE *fp)
 {
+  int flags = 0;
   if (comm->me == 0) {
     utils::sfread(FLERR, &cut_global, sizeof(double), 1, fp, nullptr, error);
     utils::sfread(FLERR, &rlink, sizeof(double), 1, fp, nullptr, error);
     utils::sfread(FLERR, &linkinit_done, sizeof(int), 1, fp, nullptr, error);
-    utils::sfread(FLERR, &gb_used, sizeof(int), 1, fp, nullptr, error);
+    utils::sfread(FLERR, &flags, sizeof(int), 1, fp, nullptr, error);
   }
   MPI_Bcast(&cut_global, 1, MPI_DOUBLE, 0, world);
   MPI_Bcast(&rlink, 1, MPI_DOUBLE, 0, world);
   MPI_Bcast(&linkinit_done, 1, MPI_INT, 0, world);
-  MPI_Bcast(&gb_used, 1, MPI_INT, 0, world);
+  MPI_Bcast(&flags, 1, MPI_INT, 0, world);
+  gb_used = flags & 1;
+  const int damping = (flags >> 1) & 3;    // 0: written before contact/damping existed
+  if (damping > 2) error->all(FLERR, "Pair style dm2: unknown contact/damping in restart file");
+  damp_full = damping == 2 ? 1 : 0;
   linkinit_pending = 0;
+  apply_damping_mode();
 }
 
 /* ----------------------------------------------------------------------

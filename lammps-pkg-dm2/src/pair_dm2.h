@@ -87,6 +87,9 @@ class PairDM2 : public Pair {
   double cut_global;
   double rlink;
   int fastpath;    // 1: the inline loop for the common states; 0: the general law for all
+  int damp_full;   // contact/damping full: 1, the central damping of an unlinked contact is
+                   //   not limited (it may pull); limited (default): 0 (Coeffs::limit_damping)
+  void apply_damping_mode();    // sets Coeffs::limit_damping of every coefficient set
   double **contactsq;    // r0^2 of each type pair: unlinked pairs interact only inside
   int linkinit_pending;    // link/init requested and not yet applied
   int enforce2d_all;       // a fix enforce2d acts on every element
@@ -98,6 +101,7 @@ class PairDM2 : public Pair {
     double rmin = 0.0, rhi = 0.0, r0 = 0.0, fpre = 0.0, cn = 0.0, alpha = 0.0;
     double ct = 0.0, kt = 0.0, gammay = -1.0, tmelt = 0.0, fys = 0.0, tmelt_inv = 0.0;
     int ok = 0;      // no tangential forces: the paper's model
+    int dlimit = 0;  // the damping of an unlinked contact is limited to its repulsion
     int full = 0;    // links with shear spring and tangential damping
   };
   std::vector<FastCoeff> fast_table;    // built from coeff_table at the first compute

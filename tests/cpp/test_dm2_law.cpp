@@ -547,47 +547,56 @@ Coeffs friction_coeffs()
 
 TEST(Dm2Friction, SpringCappedAtMuTimesNormalForce)
 {
-  const Coeffs c = friction_coeffs();
-  const V3 t = tangent_of(NH);
-  const double r = 0.95 * c.r0;
-  const double fc = eq5_force(c.alpha, c.m, c.n, c.r0, r);
-  ASSERT_GT(fc, 0.0);
-  // (vn, expected repulsive normal force): no normal motion; approaching (damping adds to the
-  // repulsion); separating so fast that the net normal force is attractive (no friction)
-  const std::vector<std::pair<double, double>> cases = {
-      {0.0, fc}, {-0.2, fc + 0.2 * c.cn}, {2.0 * fc / c.cn, 0.0}};
-  for (const auto &cs : cases) {
-    const double vn = cs.first, fn = cs.second, cap = c.mu * fn;
-    double hist[NHIST] = {};
-    const double u = 0.5, dt = 1.0e-3, ds = u * dt;    // imposed sliding of j along t
-    double delta = 0.0;                                 // expected elastic displacement
-    int capped = 0;
-    for (int step = 0; step < 400; ++step) {
-      const double sgn = step < 300 ? 1.0 : -1.0;      // reverse the sliding at step 300
-      PairState s = make_state(NH, r, dt);
-      put(s.vj, sgn * u * t + vn * NH);
-      PairResult out;
-      compute_pair(c, s, hist, out);
-      ASSERT_EQ(out.linked, 0);
-      ASSERT_EQ(out.active, 1);
-      // expected: elastic-perfectly-plastic spring along t, |kt delta| <= mu Fn
-      delta += sgn * ds;
-      if (c.kt * std::fabs(delta) > cap) {
-        delta = (delta > 0 ? 1.0 : -1.0) * cap / c.kt;
-        ++capped;
+  // contact/damping limited (the default) and full: the friction cap is the same (it clips the
+  // normal force at zero), the normal force differs only when cn vn > fc
+  for (bool limited : {true, false}) {
+    Coeffs c = friction_coeffs();
+    c.limit_damping = limited;
+    ASSERT_EQ(c.setup(), nullptr);
+    const V3 t = tangent_of(NH);
+    const double r = 0.95 * c.r0;
+    const double fc = eq5_force(c.alpha, c.m, c.n, c.r0, r);
+    ASSERT_GT(fc, 0.0);
+    // (vn, expected repulsive normal force): no normal motion; approaching (damping adds to the
+    // repulsion); separating so fast that the net normal force would be attractive: zero when
+    // limited, attractive with full damping; no friction either way
+    const std::vector<std::pair<double, double>> cases = {
+        {0.0, fc}, {-0.2, fc + 0.2 * c.cn}, {2.0 * fc / c.cn, 0.0}};
+    for (const auto &cs : cases) {
+      const double vn = cs.first, fn = cs.second, cap = c.mu * fn;
+      double hist[NHIST] = {};
+      const double u = 0.5, dt = 1.0e-3, ds = u * dt;    // imposed sliding of j along t
+      double delta = 0.0;                                 // expected elastic displacement
+      int capped = 0;
+      for (int step = 0; step < 400; ++step) {
+        const double sgn = step < 300 ? 1.0 : -1.0;      // reverse the sliding at step 300
+        PairState s = make_state(NH, r, dt);
+        put(s.vj, sgn * u * t + vn * NH);
+        PairResult out;
+        compute_pair(c, s, hist, out);
+        ASSERT_EQ(out.linked, 0);
+        ASSERT_EQ(out.active, 1);
+        // expected: elastic-perfectly-plastic spring along t, |kt delta| <= mu Fn
+        delta += sgn * ds;
+        if (c.kt * std::fabs(delta) > cap) {
+          delta = (delta > 0 ? 1.0 : -1.0) * cap / c.kt;
+          ++capped;
+        }
+        const V3 f = v3(out.f);
+        const double fnorm = dot(f, NH), ftan = dot(f, t);
+        // normal force on i: cn vn - fc (repulsive = negative along n), the damping limited to
+        // fc for a limited contact; round-off 1e-13
+        const double fdn = limited ? std::min(c.cn * vn, fc) : c.cn * vn;
+        EXPECT_NEAR(fnorm, fdn - fc, 1e-13) << (limited ? "limited" : "full");
+        // tangential force kt delta, dragging i along j's sliding; its magnitude never exceeds
+        // mu |F_n| (1e-12: round-off of the rescaling of the spring)
+        EXPECT_NEAR(ftan, c.kt * delta, 1e-12) << "step " << step << " vn " << vn;
+        EXPECT_LE(std::fabs(ftan), cap * (1.0 + 1e-12) + 1e-15) << "step " << step;
+        EXPECT_NEAR(norm(f - fnorm * NH - ftan * t), 0.0, 1e-13);    // nothing else
       }
-      const V3 f = v3(out.f);
-      const double fnorm = dot(f, NH), ftan = dot(f, t);
-      // normal force on i: cn vn - fc (repulsive = negative along n); round-off 1e-13
-      EXPECT_NEAR(fnorm, c.cn * vn - fc, 1e-13);
-      // tangential force kt delta, dragging i along j's sliding; its magnitude never exceeds
-      // mu |F_n| (1e-12: round-off of the rescaling of the spring)
-      EXPECT_NEAR(ftan, c.kt * delta, 1e-12) << "step " << step << " vn " << vn;
-      EXPECT_LE(std::fabs(ftan), cap * (1.0 + 1e-12) + 1e-15) << "step " << step;
-      EXPECT_NEAR(norm(f - fnorm * NH - ftan * t), 0.0, 1e-13);    // nothing else
-    }
-    if (fn > 0.0) {
-      EXPECT_GT(capped, 100) << "the test must reach steady sliding";
+      if (fn > 0.0) {
+        EXPECT_GT(capped, 100) << "the test must reach steady sliding";
+      }
     }
   }
 }
