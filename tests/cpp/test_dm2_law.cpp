@@ -1,8 +1,9 @@
 // Unit tests of the DM2 pair law (lammps-pkg-dm2/src/dm2_law.cpp), without LAMMPS.
 //
 // Every test compares the law with an analytic value or a conservation law written out here,
-// independently of the law's own formulas (MODEL.md Sec. 3; Yano & Horie, PRB 59, 13672, Eqs. 5, 6,
-// 14, Table I, Fig. 3). The tolerance of each assertion and its reason are stated next to it.
+// independently of the law's own formulas (lammps-pkg-dm2/doc/model.md §3; Yano & Horie, PRB 59,
+// 13672, Eqs. 5, 6, 14, Table I, Fig. 3). The tolerance of each assertion and its reason are
+// stated next to it.
 //
 // Conventions of the law (dm2_law.h): del = x_j - x_i, n = del / r; PairResult::f is the force on
 // i (j gets -f); fcentral > 0 is repulsive; epot = U(r) + alpha (zero at r0).

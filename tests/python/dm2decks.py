@@ -1,8 +1,8 @@
 """Small LAMMPS decks shared by the DM2 tests: copper elements on a dense hexagonal lattice.
 
-Values follow ../shared/MODEL.md: element diameter d = 1 um, mass M = rho0 (sqrt(3)/2) d^2 (1 m
-depth), alpha = 53.4 mJ per metre (calibrated sound speed), m = 1, n = 2, rmin = 0.9 r0,
-rmax = 1.01 r0, C_n = 25.9 kg/s (89 m/s impact).
+Values follow lammps-pkg-dm2/doc/model.md (§2, §3, §7): element diameter d = 1 um, mass
+M = rho0 (sqrt(3)/2) d^2 (1 m depth), alpha = 53.4 mJ per metre (calibrated sound speed), m = 1,
+n = 2, rmin = 0.9 r0, rmax = 1.01 r0, C_n = 25.9 kg/s (89 m/s impact).
 """
 
 import math

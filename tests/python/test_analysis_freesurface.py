@@ -96,13 +96,14 @@ def test_free_surface_from_the_dump(tmp_path):
 
 
 def test_reynolds_numbers_of_the_paper():
-    """Eq. (19) with the paper's inputs gives its 0.029 and 0.87 (VALIDATION.md's check)."""
+    """Eq. (19) with the paper's inputs gives its 0.029 and 0.87 (the check of R9 in
+    lammps-pkg-dm2/doc/model.md §8)."""
     assert grain_reynolds(9130.0, 12e-6, 6.75, 25.2) == pytest.approx(0.029, abs=0.001)
     assert grain_reynolds(9480.0, 12e-6, 22.3, 2.9) == pytest.approx(0.87, abs=0.01)
 
 
 def test_jump_conditions_of_copper():
-    """MODEL.md section 7: U_s, p, rho and Grady's eta at 89 and 250 m/s."""
+    """lammps-pkg-dm2/doc/model.md §7: U_s, p, rho and Grady's eta at 89 and 250 m/s."""
     assert COPPER.shock_speed(89.0) == pytest.approx(4073, abs=1)
     assert COPPER.pressure(89.0) / 1e9 == pytest.approx(3.24, abs=0.01)
     assert COPPER.pressure(250.0) / 1e9 == pytest.approx(9.63, abs=0.01)

@@ -23,7 +23,8 @@ def copper_variable(make_lammps, repo_root, name, v=None):
 @pytest.mark.parametrize("v,cn", [(89, 25.9), (175, 6.30), (250, 2.93)])
 def test_grady_cn_of_copper_in(make_lammps, repo_root, v, cn):
     """C_n of copper.in = Grady's eta(p) x 1 m at the jump pressure: 25.9, 6.30, 2.93 kg/s
-    (MODEL.md §7, to the digits given there) and within 1 % of Table II's 25.7 and 2.91."""
+    (lammps-pkg-dm2/doc/model.md §7, to the digits given there) and within 1 % of Table II's
+    25.7 and 2.91."""
     value = copper_variable(make_lammps, repo_root, "cn", v)
     assert value == pytest.approx(cn, abs=0.051 if cn > 10 else 0.0051)
     table2 = {89: 25.7, 250: 2.91}

@@ -13,7 +13,7 @@ from dm2decks import (ALPHA, CN, D, MASS, central_force, hex_lattice, temperatur
 
 DT = 1.0e-11
 SEED = 4928459
-CV, LAMBDA = 385.0, 401.0      # copper, MODEL.md §5
+CV, LAMBDA = 385.0, 401.0      # copper, lammps-pkg-dm2/doc/model.md §5
 RHO0 = 8930.0
 
 

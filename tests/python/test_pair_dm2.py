@@ -2,7 +2,8 @@
 breaking and its accounting, the stress of a strained lattice, and the input checks.
 
 Each test compares with an analytic value or a conservation law; tolerances are stated where
-they are asserted. Decks come from dm2decks.py (copper elements, MODEL.md §2).
+they are asserted. Decks come from dm2decks.py (copper elements,
+lammps-pkg-dm2/doc/model.md §2).
 """
 
 import math

@@ -1,6 +1,6 @@
 """Copper's Hugoniot, the jump conditions and Grady's viscosity (SI units).
 
-The numbers the paper compares with (Section IV, ``../shared/MODEL.md`` §7):
+The numbers the paper compares with (Section IV, ``lammps-pkg-dm2/doc/model.md`` §7):
 
 * linear shock-speed law ``U_s = c0 + s u_p`` (Steinberg: rho0 = 8930 kg/m^3, c0 = 3940 m/s,
   s = 1.489);

@@ -7,8 +7,8 @@ distribution evolves from a Poisson-type distribution to a more normal Maxwellia
 distribution"; "if the location of grain C is used to estimate the characteristic relaxation
 time tau ..., then tau can be estimated by l / U_s, where l is the longitudinal distance between
 the centers of grain A and C. The value estimated is 11.5 ns." Multi-peaked distributions are
-noted. Definition (VALIDATION.md R10): histogram of element velocities within one grain at one
-time.
+noted. Definition (lammps-pkg-dm2/doc/model.md §8, R10): histogram of element velocities
+within one grain at one time.
 
 Here, for every grain and frame (numpy over all grains at once, from per-grain sums of powers):
 the number of elements n, the mean, standard deviation, skewness g1 and excess kurtosis g2 of

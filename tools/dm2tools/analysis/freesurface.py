@@ -9,7 +9,7 @@ interferometer resolves 3-5 um, "the velocities are averaged over grains that ar
 the free surface". Paper: du_FS = 13.5 m/s at 89 m/s, 44.6 m/s at 250 m/s; du_p/u_p = 0.076,
 0.083, 0.089 at 89, 175, 250 m/s; the largest dispersion at 40.8 ns (89) and 33.5 ns (250).
 
-Definitions used (VALIDATION.md R5-R8):
+Definitions used (lammps-pkg-dm2/doc/model.md §8, R5-R8):
 
 * u_FS of a grain = mean y-velocity, relative to the initial motion (vy + v), of its elements
   that start at the free surface (:class:`FreeSurfaceVelocity` from the dump, or the deck's

@@ -3,8 +3,9 @@
 Paper (Section IV): "the calculated steady stress behind the shock front was lower than that
 expected from the jump conditions. For example, the shock pressure for the impact velocity of
 250 m/s was 8.0 GPa, whereas the corresponding magnitude by the jump conditions is 9.6 GPa."
-Definition (VALIDATION.md R1): the mean of -(sxx + syy)/2 of Eq. (1) over the shocked region
-behind the front; jump conditions p = rho0 (c0 + s u_p) u_p with u_p = v for the rigid wall.
+Definition (lammps-pkg-dm2/doc/model.md §8, R1): the mean of -(sxx + syy)/2 of Eq. (1) over
+the shocked region behind the front; jump conditions p = rho0 (c0 + s u_p) u_p with u_p = v for
+the rigid wall.
 
 Here, in each frame, with the per-column front of :mod:`.front`: the shocked region is the
 elements of each column more than ``behind`` below that column's front (out of the rise) and

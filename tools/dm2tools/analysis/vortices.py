@@ -6,8 +6,8 @@ major vortices are 10-15 um across, one "within a single grain", the other "at a
 grain boundary"; the latter "has a diameter of about 10 um and the circumferential velocity of
 50 m/s. So, the rotational shear rate of the vortex is on the order of 1e7 1/s" (50 m/s over
 its 5 um radius). At 250 m/s small vortices, "less than 5 um", "became ubiquitous", about 3x
-smaller than at 89 m/s. Definition (VALIDATION.md R3-R4): from the velocity field after removing
-the local mean (bulk) motion.
+smaller than at 89 m/s. Definition (lammps-pkg-dm2/doc/model.md §8, R3-R4): from the velocity
+field after removing the local mean (bulk) motion.
 
 Method:
 
