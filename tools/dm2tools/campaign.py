@@ -4,7 +4,8 @@
 (``inputs/impact.in``, run from ``inputs/`` because it includes ``copper.in`` and builds its
 specimen relative to it; ``-var v``, ``-var seed``, ``-var out``). :func:`plan` lists the runs,
 :func:`run_campaign` runs what is missing (one at a time, each on ``np`` MPI ranks), analyses
-every run and writes the aggregated report.
+every run and writes the validation report (into its own folder, e.g. docs/validation; the runs
+stay in out/).
 """
 
 import os
@@ -91,15 +92,21 @@ def plan(deck, velocities, seeds, out_root, np=1, lmp="lmp", mpirun="mpirun"):
 
 
 def run_campaign(deck, velocities, seeds, out_root, np=1, lmp="lmp", mpirun="mpirun",
-                 dry_run=False, force=False, analyze=True, verbose=True, echo=print):
+                 dry_run=False, force=False, analyze=True, verbose=True, echo=print,
+                 report_dir=None, command=None, reuse=False):
     """Run (what is missing of) a campaign, analyse each run and write the report.
 
-    Returns the planned runs. With ``dry_run`` only prints the commands.
+    The runs go to ``out_root``/v<V>_s<seed>/, the report (:func:`dm2tools.report.build_report`)
+    to ``report_dir`` (default ``out_root``/report); ``command`` is written at its top; with
+    ``reuse`` runs already analysed are not analysed again. Returns the planned runs. With
+    ``dry_run`` only prints the commands.
     """
     runs = plan(deck, velocities, seeds, out_root, np, lmp, mpirun)
     for r in runs:
         state = "done, skipped" if r.done and not force else "to run"
         echo(f"{r.shell(deck.cwd)}    # {state}")
+    report_dir = Path(report_dir) if report_dir else Path(out_root) / "report"
+    echo(f"[campaign] runs in {out_root}, report in {report_dir}")
     if dry_run:
         return runs
     if not Path(deck.path).is_file():
@@ -122,8 +129,8 @@ def run_campaign(deck, velocities, seeds, out_root, np=1, lmp="lmp", mpirun="mpi
         r.done = True
     if analyze:
         from .cli import analyze_and_report
-        analyze_and_report([r.out for r in runs], Path(out_root) / "report", verbose=verbose,
-                           echo=echo)
+        analyze_and_report([r.out for r in runs], report_dir, verbose=verbose, echo=echo,
+                           command=command, reuse=reuse)
     return runs
 
 

@@ -2,20 +2,24 @@
 
     dm2 analyze out/impact_89 [out/impact_250 ...]   all analyses, figures, metrics, report
     dm2 report out/impact_89 [...]                   the report from existing metrics
-    dm2 campaign --seeds 3 --velocities 89 175 250 --np 2 [--dry-run]
+    dm2 campaign --seeds 5 --seed0 12345 --velocities 89 175 250 --np 2 --out docs/validation
+                                                     LAMMPS runs in out/campaign/, analyses,
+                                                     the validation report in --out
     dm2 front | stress | freesurface | vortices | distributions | ejecta RUN
                                                      one analysis, its summary and figures
     dm2 calibrate ...                                the Hugoniot calibration (issue 5)
 
 Run ``dm2 <command> --help`` for the options. Each run's figures and its ``metrics.json`` go
-to ``<run>/analysis/``; ``report.md`` and the report's ``metrics.json`` (all runs, mean and
-std per velocity) go to ``--out``, by default the run directory for one run and ``report/``
-in the runs' common parent for several.
+to ``<run>/analysis/``; ``report.md``, the report's ``metrics.json`` (all runs, mean and
+std per velocity, verdicts) and ``figures/`` go to ``--out``, by default the run directory for
+one run and ``report/`` in the runs' common parent for several. The report names the command
+that made it on its first lines.
 """
 
 import argparse
 import json
 import os
+import shlex
 import sys
 from pathlib import Path
 
@@ -80,17 +84,25 @@ def default_report_dir(runs):
 
 
 def analyze_and_report(runs, out=None, names=None, figures=True, verbose=True, options=None,
-                       echo=print):
-    """``dm2 analyze``: every run, then the report of all of them."""
-    from .report import build_report
+                       echo=print, command=None, reuse=False, detector=True):
+    """``dm2 analyze``: every run, then the report of all of them (``command``: the command
+    line, written at the report's top). With ``reuse``, a run that already has
+    ``analysis/metrics.json`` is not analysed again (its metrics and figures are used)."""
+    from .report import build_report, load_run_metrics
 
     all_metrics, all_figs = [], {}
     for r in runs:
-        m, f = analyze_one(r, names, figures, verbose, options, echo)
+        if reuse and (Path(r) / "analysis" / "metrics.json").is_file():
+            m = load_run_metrics(r)
+            f = {p.stem: str(p) for p in sorted((Path(r) / "analysis").glob("*.png"))}
+            echo(f"[dm2] {r}: analysis/metrics.json reused")
+        else:
+            m, f = analyze_one(r, names, figures, verbose, options, echo)
         all_metrics.append(m)
         all_figs[m["run"]] = f
     out = Path(out) if out else default_report_dir(runs)
-    report, mpath = build_report(all_metrics, out, all_figs)
+    report, mpath = build_report(all_metrics, out, all_figs, command=command,
+                                 detector=detector)
     echo(f"[dm2] report: {report}  metrics: {mpath}")
     return report
 
@@ -98,7 +110,7 @@ def analyze_and_report(runs, out=None, names=None, figures=True, verbose=True, o
 def cmd_analyze(args):
     names = args.only.split(",") if args.only else None
     analyze_and_report(args.runs, args.out, names, not args.no_figures, not args.quiet,
-                       _options(args))
+                       _options(args), command=getattr(args, "command_line", None))
     return 0
 
 
@@ -111,7 +123,8 @@ def cmd_report(args):
         folder = Path(r) / "analysis"
         figs[m["run"]] = {p.stem: str(p) for p in sorted(folder.glob("*.png"))}
     out = Path(args.out) if args.out else default_report_dir(args.runs)
-    report, mpath = build_report(metrics, out, figs)
+    report, mpath = build_report(metrics, out, figs, command=getattr(args, "command_line", None),
+                                 detector=not args.no_detector_check)
     print(f"[dm2] report: {report}  metrics: {mpath}")
     return 0
 
@@ -121,11 +134,13 @@ def cmd_campaign(args):
 
     root = repo_root()
     deck = ImpactDeck(Path(args.deck).resolve()) if args.deck else ImpactDeck.default(root)
-    out = Path(args.out) if args.out else root / "out" / "campaign"
+    runs = Path(args.runs) if args.runs else root / "out" / "campaign"
+    report = Path(args.out).resolve() if args.out else None
     seeds = list(range(args.seed0, args.seed0 + args.seeds))
-    run_campaign(deck, args.velocities, seeds, out.resolve(), np=args.np, lmp=args.lmp,
+    run_campaign(deck, args.velocities, seeds, runs.resolve(), np=args.np, lmp=args.lmp,
                  mpirun=args.mpirun, dry_run=args.dry_run, force=args.force,
-                 analyze=not args.no_analyze, verbose=not args.quiet)
+                 analyze=not args.no_analyze, verbose=not args.quiet, report_dir=report,
+                 command=getattr(args, "command_line", None), reuse=args.reuse_analysis)
     return 0
 
 
@@ -192,19 +207,27 @@ def build_parser():
                                    "report.md and metrics.json (no re-analysis).")
     p.add_argument("runs", nargs="+")
     p.add_argument("--out", help="folder of the report (default as for analyze)")
+    p.add_argument("--no-detector-check", action="store_true",
+                   help="leave out the vortex detector's check on synthetic fields")
     p.set_defaults(func=cmd_report)
 
     p = sub.add_parser("campaign", help="seeds x velocities with LAMMPS, then one report",
                        description="Run inputs/impact.in for every velocity and seed (from "
-                                   "inputs/, on --np MPI ranks, one run at a time; runs already "
-                                   "complete are skipped), analyse them and write "
-                                   "<out>/report/report.md.")
+                                   "inputs/, on --np MPI ranks, one run at a time, into "
+                                   "<runs>/v<V>_s<seed>/; runs already complete are skipped), "
+                                   "analyse them and write the validation report (report.md, "
+                                   "metrics.json, figures/) into --out.")
     p.add_argument("--seeds", type=int, default=3, help="number of seeds (default 3)")
     p.add_argument("--seed0", type=int, default=1, help="first seed (default 1)")
     p.add_argument("--velocities", type=float, nargs="+", default=[89.0, 175.0, 250.0],
                    help="impact velocities, m/s (default 89 175 250)")
     p.add_argument("--np", type=int, default=1, help="MPI ranks per run (default 1)")
-    p.add_argument("--out", help="campaign folder (default out/campaign)")
+    p.add_argument("--out", help="folder of the validation report, e.g. docs/validation "
+                                 "(default <runs>/report)")
+    p.add_argument("--runs", help="folder of the LAMMPS runs (default out/campaign)")
+    p.add_argument("--reuse-analysis", action="store_true",
+                   help="do not analyse again a run that has analysis/metrics.json (use its "
+                        "metrics and figures)")
     p.add_argument("--deck", help="impact deck (default inputs/impact.in); it must take "
                                   "-var v, -var seed and -var out")
     p.add_argument("--lmp", default="lmp", help="LAMMPS executable (default lmp on PATH)")
@@ -230,6 +253,11 @@ def build_parser():
     return ap
 
 
+def command_line(argv):
+    """The command as typed, for the report's first lines: ``dm2 <args>`` (shell-quoted)."""
+    return "dm2 " + shlex.join(str(a) for a in argv)
+
+
 def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] == "calibrate":
@@ -239,6 +267,7 @@ def main(argv=None):
     if not getattr(args, "func", None):
         ap.print_help()
         return 2
+    args.command_line = command_line(argv)
     try:
         return args.func(args)
     except (FileNotFoundError, ValueError, KeyError, RuntimeError) as err:

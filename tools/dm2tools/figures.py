@@ -501,3 +501,150 @@ def all_figures(analysis, folder, workers=None):
     finally:
         _JOB = None
     return {name: made[name] for name in names}
+
+
+# ---------------------------------------------------------------------------------------------
+# the validation report's figures (over all runs, not one run)
+
+
+def validation_summary(verdicts, folder, name="summary.png"):
+    """One panel per check of :data:`dm2tools.validation.BANDS` (the R rows; R3 and R4 have
+    two): the band (shaded), the paper's value (star), this project's mean ± standard deviation
+    over the seeds (error bar) and every seed (points), per velocity.
+
+    ``verdicts``: {check key: verdict dict} of :func:`dm2tools.validation.evaluate_all`.
+    """
+    from .validation import BANDS
+
+    panels = []            # (title, [(check, verdict)])
+    for rid, checks in BANDS.items():
+        groups = {}
+        for c in checks:
+            groups.setdefault((c.label, c.unit, c.over is not None), []).append(c)
+        for (label, unit, _), cs in groups.items():
+            panels.append((f"{rid}: {label}" + (f" ({unit})" if unit else ""),
+                           [(c, verdicts[c.key]) for c in cs]))
+    ncol = 4
+    nrow = int(np.ceil(len(panels) / ncol))
+    fig, axes = plt.subplots(nrow, ncol, figsize=(3.4 * ncol, 2.7 * nrow),
+                             constrained_layout=True, squeeze=False)
+    colours = {"within": "tab:green", "outside": "tab:red", "length-dependent": "tab:blue"}
+    for ax, (title, items) in zip(axes.ravel(), panels):
+        ax.set_title(title, fontsize=9)
+        xt, xl = [], []
+        allv = []
+        for k, (c, vd) in enumerate(items):
+            s = c.scale
+            lo = c.lo if c.lo is not None else None
+            hi = c.hi if c.hi is not None else None
+            if c.kind == "band" and lo is not None:
+                top = hi if hi is not None and np.isfinite(hi) else None
+                vals = [x for x in vd["values"]] + [lo] + ([top] if top is not None else [])
+                ref = max(vals) if vals else lo
+                top = top if top is not None else max(ref * 1.5, lo + 1)
+                ax.add_patch(Rectangle((k - 0.35, lo * s), 0.7, (top - lo) * s,
+                                       color="0.8", zorder=0))
+                if lo == top:
+                    ax.plot([k - 0.35, k + 0.35], [lo * s] * 2, color="0.5", lw=3, zorder=0)
+                allv += [lo * s, top * s]
+            if c.paper is not None:
+                ax.plot(k, c.paper * s, "*", color="k", ms=9, zorder=3)
+                allv.append(c.paper * s)
+            vals = np.array(vd["values"], dtype=float) * s
+            if len(vals):
+                col = colours.get(vd["status"], "0.3")
+                jit = np.linspace(-0.12, 0.12, len(vals)) if len(vals) > 1 else [0.0]
+                ax.plot(k + 0.18 + np.asarray(jit), vals, "o", ms=3.5, color=col, alpha=0.7,
+                        zorder=4)
+                err = (vd["std"] or 0.0) * s
+                ax.errorbar(k - 0.1, vd["mean"] * s, yerr=err, fmt="s", color=col, ms=5,
+                            capsize=3, zorder=5)
+                allv += list(vals)
+            else:
+                ax.text(k, 0.04, vd["text"], transform=ax.get_xaxis_transform(),
+                        ha="center", va="bottom", fontsize=7, color="0.3",
+                        bbox=dict(fc="w", ec="none", alpha=0.8, pad=1))
+            xt.append(k)
+            xl.append(f"{c.v}/{c.over}" if c.over else f"{c.v} m/s")
+        ax.set_xticks(xt)
+        ax.set_xticklabels(xl, fontsize=8)
+        ax.set_xlim(-0.6, len(items) - 0.4)
+        finite = [a for a in allv if np.isfinite(a)]
+        if finite:
+            lo_, hi_ = min(finite), max(finite)
+            if lo_ > 0 and hi_ / lo_ > 20:
+                ax.set_yscale("log")
+            else:
+                pad = 0.12 * (hi_ - lo_) if hi_ > lo_ else max(abs(hi_) * 0.2, 0.5)
+                ax.set_ylim(lo_ - pad, hi_ + pad)
+        ax.tick_params(labelsize=8)
+    for ax in axes.ravel()[len(panels):]:
+        ax.set_axis_off()
+    fig.suptitle("paper's band (grey), paper's value (star), this project: mean ± std over "
+                 "the seeds (square) and each seed (dots); green within, red outside, blue "
+                 "length-dependent", fontsize=9)
+    return _save(fig, folder, name)
+
+
+def detector_check(checks, folder, name="vortex_detector_check.png"):
+    """The vortex detector on the synthetic fields (:mod:`dm2tools.detector_check`), one row
+    per velocity: the field of the first realisation relative to its row medians with the true
+    vortices (dashed) and the detections (solid); found against true diameter; found against
+    true v_theta (all realisations)."""
+    from .detector_check import TRUTH, field_for_figure
+
+    fig, axes = plt.subplots(len(checks), 3, figsize=(14, 3.6 * len(checks)),
+                             gridspec_kw={"width_ratios": [2.2, 1, 1]},
+                             constrained_layout=True, squeeze=False)
+    for row, ch in zip(axes, checks):
+        v, noise = ch["v"], ch["noise"]
+        x, y, omega = field_for_figure(v, noise)
+        ax = row[0]
+        dx = x[1] - x[0] if len(x) > 1 else 1.0
+        lim = max(np.nanpercentile(np.abs(omega), 99.5), 1e-3)
+        im = ax.imshow(omega, origin="lower", cmap="RdBu_r", vmin=-lim, vmax=lim,
+                       extent=(x[0] - dx / 2, x[-1] + dx / 2, y[0] - dx / 2, y[-1] + dx / 2))
+        fig.colorbar(im, ax=ax, shrink=0.8, label="vorticity (1/s)")
+        for tx, ty, d, _, s in TRUTH:
+            ax.add_patch(Circle((tx * UM, ty * UM), d / 2 * UM, fill=False, ls="--", lw=1.2,
+                                color="k"))
+        for f in ch["example"]["found"]:
+            ax.add_patch(Circle((f["x"] * UM, f["height"] * UM), f["diameter"] / 2 * UM,
+                                fill=False, lw=1.6, color="tab:green"))
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (um)")
+        ax.set_ylabel("height (um)")
+        ax.set_title(f"v = {v:g} m/s, noise {noise:.2g} m/s per component: true (dashed "
+                     f"black), found (green); {ch['found']}/{ch['n_true']} found, "
+                     f"{ch['false']} false over {ch['realisations']} fields", fontsize=9)
+        ax = row[1]
+        td = np.array([t["diameter"] for t in ch["vortices"]]) * UM
+        for t in ch["vortices"]:
+            if t["found_diameter"]:
+                ax.plot([t["diameter"] * UM] * len(t["found_diameter"]),
+                        np.array(t["found_diameter"]) * UM, "o", color="tab:blue", ms=4)
+            else:
+                ax.plot(t["diameter"] * UM, 0, "x", color="tab:red", ms=7)
+        ax.plot([0, td.max() * 1.1], [0, td.max() * 1.1], "k:", lw=1)
+        ax.set_xlabel("true diameter 2 r_v (um)")
+        ax.set_ylabel("found diameter (um)")
+        ax.set_title("diameters (x: missed)", fontsize=9)
+        ax = row[2]
+        tv = np.array([t["v_theta"] for t in ch["vortices"]])
+        for t in ch["vortices"]:
+            if t["found_v_theta"]:
+                ax.plot([t["v_theta"]] * len(t["found_v_theta"]), t["found_v_theta"], "o",
+                        color="tab:blue", ms=4)
+            else:
+                ax.plot(t["v_theta"], 0, "x", color="tab:red", ms=7)
+        ax.plot([0, tv.max() * 1.1], [0, tv.max() * 1.1], "k:", lw=1)
+        ax.axhline(ch["threshold_v_theta"], color="tab:orange", ls="--", lw=1,
+                   label=f"threshold {ch['threshold_v_theta']:.3g} m/s")
+        ax.legend(fontsize=7, loc="upper left")
+        ax.set_xlabel("true v_theta (m/s)")
+        ax.set_ylabel("found v_theta (m/s)")
+        pure = ch["pure_noise"]
+        ax.set_title("pure noise: " + ", ".join(f"{p['false_detections']} false in "
+                                               f"{p['fields']} fields at {p['noise']:.2g} m/s"
+                                               for p in pure.values()), fontsize=8)
+    return _save(fig, folder, name)

@@ -4,7 +4,8 @@
 dump, runs :class:`ShockFront`, :class:`ShockStress`, :class:`FreeSurfaceVelocity`,
 :class:`Vortices`, :class:`GrainVelocityDistributions` and :class:`Ejecta` together, reads the
 optional ``fs_grains.txt`` and ``breaks.dump``, and returns an :class:`Analysis` holding the
-analyses and the metrics (the numbers of VALIDATION.md R1-R12 for this run, JSON-ready).
+analyses and the metrics (the numbers of the validation report's R1-R12 for this run,
+JSON-ready).
 """
 
 import json
@@ -15,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .analysis.base import run_frames
+from .analysis.cracks import crack_summary
 from .analysis.distributions import GrainVelocityDistributions
 from .analysis.ejecta import Ejecta, compression_breaks
 from .analysis.freesurface import FreeSurfaceVelocity, from_grain_histories
@@ -118,6 +120,12 @@ def run_metrics(run, analyses, surface, breaks):
         m["vortices"] = analyses["vortices"].summary()
     if "distributions" in analyses:
         m["distributions"] = analyses["distributions"].summary(shock_speed=us)
+        r = analyses["distributions"].results
+        # the curve the relaxation length is read from (why there is none, when there is none)
+        m["distributions"]["relaxation_curve"] = {
+            "distance": r.relaxation_bins, "fraction_non_maxwellian": r.relaxation_fraction,
+            "counts": r.relaxation_counts,
+            "max_fraction": analyses["distributions"].max_fraction}
     if "ejecta" in analyses:
         arrival = m.get("front", {}).get("t_arrival")
         m["ejecta"] = analyses["ejecta"].summary(after=arrival)
@@ -145,6 +153,13 @@ def run_metrics(run, analyses, surface, breaks):
                                       run.reference.y_impact, t_impact=p.impact_time)
             b["in_compression_interior"] = int((comp & ~gb).sum())
             b["in_compression_grain_boundary"] = int((comp & gb).sum())
+            # R12: cracks among the interior breaks in compression, and what broke them
+            cos = (analyses["ejecta"].results.break_cos_y if "ejecta" in analyses
+                   and hasattr(analyses["ejecta"].results, "break_cos_y") else None)
+            if cos is not None and len(cos) != len(gb):
+                cos = None
+            b["compression_cracks"] = crack_summary(breaks, comp & ~gb, cos,
+                                                    run.reference.width, run.reference.x0)
         m["breaks"] = b
     return clean(m)
 

@@ -6,9 +6,9 @@ boundaries at the free surface" at 250 m/s; "there was no ejection of elements f
 direction"; "the velocity vectors of ejecting elements are almost parallel to the direction of
 wave propagation, and the ejection velocities were about 1.3 times larger than the average free
 surface velocity". And (R12): "we have not observed fracturing of grains in the interior of the
-specimen while it was in compression". Definitions (VALIDATION.md R11-R12): elements no longer
-linked to the specimen, moving away from the free surface; bonds broken inside grains during
-compression.
+specimen while it was in compression". Definitions (the validation report's R11-R12):
+elements no longer linked to the specimen, moving away from the free surface; bonds broken
+inside grains during compression.
 
 Here, per frame:
 
@@ -29,8 +29,10 @@ Here, per frame:
   are reported apart).
 * **Breaks that freed them** (``breaks.dump``): the breaks of links of an element that ended as
   ejecta; grain boundary or interior, tension or shear, and the orientation of the broken link
-  (|cos| of its angle to y, from the positions of its two elements in the frame before the
-  break: a crack parallel to the surface breaks links near the y direction, |cos| ~ 1).
+  (|cos| of its angle to y, from the positions of its two elements in the dump frame nearest
+  the break time: a crack parallel to the surface breaks links near the y direction, |cos| ~
+  1). The orientation of every break is kept (``results.break_cos_y``) for the crack
+  statistics of :mod:`.cracks`.
 * **Breaks in compression (R12)**: interior (not grain-boundary) breaks behind the front while
   the front is still inside the specimen, more than ``margin`` (3 um) from the impact end, where
   the wall contact tears links (``compression_breaks``).
@@ -131,7 +133,7 @@ class Ejecta(Dm2Analysis):
         if self.breaks is not None and len(self.breaks["time"]):
             self._bt = self.breaks["time"] - self.params.impact_time
             self._cos = np.full(len(self._bt), np.nan)
-            self._prev_time = -np.inf
+            self._cos_done = np.zeros(len(self._bt), dtype=bool)
 
     def _single_frame(self):
         self._record_time()
@@ -167,11 +169,13 @@ class Ejecta(Dm2Analysis):
         self._last_ejecta = ref.ids[ej]
         self._last_labels = labels
         if hasattr(self, "_bt"):
-            # orientation of the links that break before the next frame, from this frame
-            todo = (self._bt >= frame.time) & (self._bt < frame.time
-                                               + self.params.frame_interval)
-            if i == 0:
-                todo |= self._bt < frame.time
+            # orientation of the links that break nearest this frame (within half a frame
+            # interval; before the first frame: the first; after the last: the last), from
+            # the positions of their two elements in it
+            todo = ~self._cos_done
+            if i < self.n_frames - 1:
+                todo &= self._bt < frame.time + 0.5 * self.params.frame_interval
+            self._cos_done |= todo
             k = np.nonzero(todo)[0]
             if len(k):
                 a = ref.index_of(self.breaks["id1"][k])

@@ -1,0 +1,193 @@
+"""Cracks from the broken links of ``breaks.dump`` (R12), and what broke the links.
+
+A broken link is recorded at its midpoint (``breaks.dump`` columns ``time id1 id2 x y z gb
+kind``). Cracks are told apart from scattered broken links by clustering the midpoints:
+
+* two breaks are connected when their midpoints are closer than ``link`` (default 1.5 um, one
+  and a half element diameters: neighbouring links of a crack face are ~0.5-1 um apart);
+  periodic in x;
+* a connected cluster is a **crack** when its extent (the largest distance between two of its
+  midpoints, measured across the periodic boundary as the cluster lies) is at least
+  ``min_extent`` (default 3 um, three element diameters); its length is that extent;
+* a cluster of one break is an **isolated** broken link; clusters of several breaks shorter
+  than ``min_extent`` are **small clusters**.
+
+The orientation of a broken link is |cos| of its angle to the shock direction +y, from the
+positions of its two elements in the dump frame nearest the break time
+(:class:`~dm2tools.analysis.ejecta.Ejecta` computes it for every break); as an angle to the
+wave, 0 deg is a link along the wave (broken by longitudinal tension or shear), 90 deg a link
+across it (broken by lateral tension when ``kind`` = 1). ``kind`` is 1 for a tension break, 2
+for a shear break (``compute dm2/break/local``).
+"""
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+#: breaks closer than this are connected (m)
+CRACK_LINK = 1.5e-6
+#: a cluster at least this long is a crack (m)
+CRACK_MIN_EXTENT = 3.0e-6
+#: bins of the angle between a broken link and the wave direction (deg)
+ANGLE_BINS = (0.0, 30.0, 60.0, 90.0)
+KIND_NAMES = {1: "tension", 2: "shear"}
+
+
+def break_clusters(x, y, width, x0=0.0, link=CRACK_LINK):
+    """Connected clusters of points closer than ``link`` (periodic in x over ``width``).
+
+    Returns (labels (n,), number of clusters, unwrapped x (n,): each cluster's x made
+    continuous across the periodic boundary, so that its extent can be measured).
+    """
+    x = np.asarray(x, dtype=np.float64)
+    y = np.asarray(y, dtype=np.float64)
+    n = len(x)
+    if n == 0:
+        return np.zeros(0, dtype=np.int64), 0, np.zeros(0)
+    xw = np.mod(x - x0, width)
+    yy = y - y.min()
+    tree = cKDTree(np.column_stack([xw, yy]), boxsize=[width, 2 * (yy.max() + 2 * link) + 1])
+    pairs = tree.query_pairs(link, output_type="ndarray")
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n)).tocsr()
+    ncl, labels = connected_components(graph, directed=False)
+    # unwrap each cluster from one of its points along its graph's edges (minimum image per
+    # edge), so that a crack across the periodic boundary keeps its true length
+    xu = xw.copy()
+    sym = (graph + graph.T).tocsr()
+    indptr, indices = sym.indptr, sym.indices
+    seen = np.zeros(n, dtype=bool)
+    seen[np.bincount(labels, minlength=ncl)[labels] == 1] = True     # isolated: nothing to do
+    for start in np.nonzero(~seen)[0]:
+        if seen[start]:
+            continue
+        seen[start] = True
+        queue = [start]
+        while queue:
+            p = queue.pop()
+            for i in indices[indptr[p]:indptr[p + 1]]:
+                if not seen[i]:
+                    seen[i] = True
+                    d = xw[i] - xw[p]
+                    xu[i] = xu[p] + (d - width * np.round(d / width))
+                    queue.append(i)
+    return labels.astype(np.int64), int(ncl), xu
+
+
+def _extent(px, py):
+    """Largest distance between two of the points (its convex hull's diameter for many)."""
+    if len(px) < 2:
+        return 0.0
+    pts = np.column_stack([px, py])
+    if len(pts) > 400:
+        try:
+            from scipy.spatial import ConvexHull
+            pts = pts[ConvexHull(pts).vertices]
+        except Exception:                      # collinear points: the ends of the line
+            pass
+    d = pts[:, None, :] - pts[None, :, :]
+    return float(np.sqrt((d * d).sum(axis=-1)).max())
+
+
+def find_cracks(x, y, width, x0=0.0, link=CRACK_LINK, min_extent=CRACK_MIN_EXTENT):
+    """The cracks among broken-link midpoints (see the module docstring).
+
+    Returns a dict: n_breaks, n_cracks, crack_lengths (m, longest first), crack_sizes (breaks
+    per crack, same order), n_isolated, n_small_clusters, n_in_cracks, labels (cluster per
+    break), crack_of (crack index per break, -1 if none), link, min_extent.
+    """
+    labels, ncl, xu = break_clusters(x, y, width, x0, link)
+    y = np.asarray(y, dtype=np.float64)
+    sizes = np.bincount(labels, minlength=ncl) if ncl else np.zeros(0, dtype=np.int64)
+    cracks = []
+    for c in range(ncl):
+        if sizes[c] < 2:
+            continue
+        members = np.nonzero(labels == c)[0]
+        ext = _extent(xu[members], y[members])
+        if ext >= min_extent - 1e-15:
+            cracks.append((ext, c, len(members)))
+    cracks.sort(key=lambda t: -t[0])
+    crack_of = np.full(len(labels), -1, dtype=np.int64)
+    for k, (_, c, _) in enumerate(cracks):
+        crack_of[labels == c] = k
+    n_iso = int(np.sum(sizes == 1))
+    return {"n_breaks": int(len(labels)), "n_cracks": len(cracks),
+            "crack_lengths": [float(e) for e, _, _ in cracks],
+            "crack_sizes": [int(s) for _, _, s in cracks],
+            "n_isolated": n_iso,
+            "n_small_clusters": int(ncl - n_iso - len(cracks)),
+            "n_in_cracks": int(sum(s for _, _, s in cracks)),
+            "labels": labels, "crack_of": crack_of, "link": link, "min_extent": min_extent}
+
+
+def orientation_stats(cos_y, kind, bins=ANGLE_BINS):
+    """Distribution of the angle between broken links and the wave direction, and the kinds.
+
+    ``cos_y`` |cos| of each link to +y (NaN where unknown), ``kind`` 1 tension / 2 shear.
+    Returns a dict: angle_bins (deg), counts and fractions per bin (of the breaks with a known
+    orientation), n_oriented, mean_cos_y, kinds {tension, shear} counts and fractions, and per
+    angle bin the tension fraction.
+    """
+    cos_y = np.asarray(cos_y, dtype=np.float64)
+    kind = np.asarray(kind, dtype=np.int64)
+    ok = np.isfinite(cos_y)
+    ang = np.degrees(np.arccos(np.clip(cos_y[ok], 0.0, 1.0)))
+    edges = np.asarray(bins, dtype=np.float64)
+    k = np.clip(np.searchsorted(edges, ang, side="right") - 1, 0, len(edges) - 2)
+    counts = np.bincount(k, minlength=len(edges) - 1)
+    n_ok = int(ok.sum())
+    kinds_ok = kind[ok]
+    tension_by_bin = []
+    for b in range(len(edges) - 1):
+        sel = k == b
+        tension_by_bin.append(float(np.mean(kinds_ok[sel] == 1)) if sel.any() else None)
+    n = len(kind)
+    kinds = {name: int(np.sum(kind == code)) for code, name in KIND_NAMES.items()}
+    return {"angle_bins": [float(e) for e in edges], "counts": counts.tolist(),
+            "fractions": [float(c / n_ok) if n_ok else None for c in counts],
+            "tension_fraction_by_bin": tension_by_bin,
+            "n_oriented": n_ok,
+            "mean_cos_y": float(cos_y[ok].mean()) if n_ok else None,
+            "kinds": kinds,
+            "kind_fractions": {name: (c / n if n else None) for name, c in kinds.items()}}
+
+
+def cause_sentence(orient):
+    """A short reading of :func:`orientation_stats`: the most common angle bin and the kind
+    of its breaks, e.g. 'links at 60-90 deg to the wave (71 %), broken in tension (95 %):
+    lateral tension'. None without oriented breaks."""
+    fr = orient.get("fractions") or []
+    if not orient.get("n_oriented") or not fr:
+        return None
+    b = int(np.argmax([f or 0.0 for f in fr]))
+    lo, hi = orient["angle_bins"][b], orient["angle_bins"][b + 1]
+    t = orient["tension_fraction_by_bin"][b]
+    text = f"links at {lo:.0f}–{hi:.0f}° to the wave ({100 * fr[b]:.0f} % of the oriented)"
+    if t is not None:
+        main = "tension" if t >= 0.5 else "shear"
+        share = t if t >= 0.5 else 1 - t
+        text += f", broken in {main} ({100 * share:.0f} %)"
+        if main == "tension":
+            text += (": lateral tension" if lo >= 45 else
+                     ": longitudinal tension" if hi <= 45 else "")
+    return text
+
+
+def crack_summary(breaks, mask, cos_y, width, x0=0.0, link=CRACK_LINK,
+                  min_extent=CRACK_MIN_EXTENT):
+    """Metrics of the breaks ``mask`` of ``breaks`` (from :func:`dm2tools.rundir.read_breaks`):
+    :func:`find_cracks` of their midpoints (without the per-break arrays) and
+    :func:`orientation_stats` of their links (``cos_y`` per break of ``breaks``, or None)."""
+    mask = np.asarray(mask, dtype=bool)
+    cr = find_cracks(breaks["x"][mask], breaks["y"][mask], width, x0, link, min_extent)
+    out = {k: v for k, v in cr.items() if k not in ("labels", "crack_of")}
+    cos = (np.full(int(mask.sum()), np.nan) if cos_y is None
+           else np.asarray(cos_y, dtype=np.float64)[mask])
+    out["orientation"] = orientation_stats(cos, breaks["kind"][mask])
+    out["cause"] = cause_sentence(out["orientation"])
+    if cr["n_cracks"]:
+        in_crack = cr["crack_of"] >= 0
+        out["orientation_in_cracks"] = orientation_stats(cos[in_crack],
+                                                         breaks["kind"][mask][in_crack])
+    return out
