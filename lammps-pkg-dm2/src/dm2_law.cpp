@@ -277,7 +277,8 @@ void compute_pair_general(const Coeffs &c, const PairState &s, double *hist, Pai
     if (fc < 0.0) {
       const double cap = yield_force(c, s.temp);
       if (-fc > cap) {
-        const double ry = tensile_root(c, cap);
+        // at the 0 K yield force (no temperature dependence) the root is rs itself
+        const double ry = cap == c.fys ? c.rs : tensile_root(c, cap);
         out.ediss += cap * (reff - ry);    // plastic stretch at the yield force
         dp = r - ry;
         reff = ry;
