@@ -2,12 +2,15 @@
 """Picture of a DM2 polycrystal specimen (the paper's Figs. 4-5), read from its LAMMPS data file.
 
     python tools/plot_specimen.py polycrystal.data [-o polycrystal.png] [--zoom X0 X1 Y0 Y1]
+    python tools/plot_specimen.py polycrystal.data --boundaries [polycrystal_gbpairs.txt]
 
 Elements are drawn as disks of their diameter, coloured by grain (molecule ID); each grain gets a
 short black segment through its centre along its lattice orientation: the direction of one of
 its close-packed rows, measured from the elements themselves (the angle theta of
 mean(exp(6 i phi)) over the bonds of the grain, phi the bond angles, theta = arg / 6, in
-[0, 60) degrees). --zoom draws only a window (micrometres), like Fig. 5.
+[0, 60) degrees). --zoom draws only a window (micrometres), like Fig. 5. --boundaries draws
+instead every grain-boundary pair within 1.1 d by its state (linked, touching unlinked, open)
+and the histogram of the open gaps, from the ${prefix}_gbpairs.txt the builder writes.
 
 The data file is the one inputs/build_polycrystal.in writes: atom_style sphere, and the molecule
 IDs in the section of `fix props all property/atom mol temperature` ("props # mol temperature").
@@ -157,6 +160,92 @@ def _grain_colours(box, atoms, rcut_factor=1.3):
     return colours
 
 
+STATES = ("linked", "touching", "open")
+STATE_COLOURS = {"linked": "#1a7f37", "touching": "#e08a00", "open": "#d1242f"}
+
+
+def read_gb_pairs(path):
+    """The grain-boundary pairs of a specimen, the ``${prefix}_gbpairs.txt`` local dump that
+    build_polycrystal.in writes: dict of arrays id1, id2 (int), dist (m) and one 0/1 array per
+    state in STATES (linked; touching = unlinked at r <= r0; open = unlinked at r > r0)."""
+    lines = Path(path).read_text().splitlines()
+    head = next((i for i, line in enumerate(lines) if line.startswith("ITEM: ENTRIES")), None)
+    if head is None:
+        raise ValueError(f"{path}: no 'ITEM: ENTRIES' line (not a LAMMPS local dump)")
+    names = lines[head].split()[2:]
+    want = ["id1", "id2", "dist", *STATES]
+    if names != want:
+        raise ValueError(f"{path}: columns {names}, expected {want}")
+    rows = np.loadtxt(lines[head + 1:], ndmin=2).reshape(-1, len(want))
+    out = {name: rows[:, k] for k, name in enumerate(want)}
+    for name in ("id1", "id2", *STATES):
+        out[name] = out[name].astype(int)
+    return out
+
+
+def boundary_summary(pairs, r0=1.0e-6, bin_width=0.01e-6):
+    """Counts by state and the histogram of the open gaps r - r0 (bins of bin_width up to the
+    largest gap): dict with n_pairs, n_<state>, gap_edges (m), gap_counts."""
+    gaps = pairs["dist"][pairs["open"] == 1] - r0
+    top = max(bin_width, float(gaps.max()) if len(gaps) else bin_width)
+    edges = np.arange(0.0, top + bin_width, bin_width)
+    counts, _ = np.histogram(gaps, bins=edges)
+    summary = {"n_pairs": int(len(pairs["dist"]))}
+    summary.update({f"n_{s}": int(pairs[s].sum()) for s in STATES})
+    summary.update(gap_edges=edges, gap_counts=counts)
+    return summary
+
+
+def plot_boundaries(datafile, pairfile, out, zoom=None, dpi=200):
+    """The specimen in grey with every grain-boundary pair drawn as a segment between the two
+    centres, coloured by its state; beside it the histogram of the open gaps. Returns out."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import EllipseCollection, LineCollection
+
+    box, atoms = read_data(datafile)
+    pairs = read_gb_pairs(pairfile)
+    um = 1e6
+    width = (box["xhi"] - box["xlo"]) * um
+    x, y, dia = atoms["x"] * um, atoms["y"] * um, atoms["diameter"] * um
+    index = {int(t): k for k, t in enumerate(atoms["id"])}
+    a = np.array([index[t] for t in pairs["id1"]], dtype=int)
+    b = np.array([index[t] for t in pairs["id2"]], dtype=int)
+    dx = x[b] - x[a]
+    dx -= width * np.round(dx / width)          # the nearest image across the periodic x
+    fig, (ax, axh) = plt.subplots(1, 2, figsize=(13, 8), gridspec_kw={"width_ratios": [2.2, 1]})
+    ax.add_collection(EllipseCollection(dia, dia, np.zeros_like(dia), units="xy",
+                                        offsets=np.column_stack([x, y]),
+                                        offset_transform=ax.transData, facecolors="0.85",
+                                        edgecolors="none"))
+    for state in STATES:
+        m = pairs[state] == 1
+        segs = np.stack([np.column_stack([x[a[m]], y[a[m]]]),
+                         np.column_stack([x[a[m]] + dx[m], y[b[m]]])], axis=1)
+        ax.add_collection(LineCollection(segs, colors=STATE_COLOURS[state], linewidths=1.0,
+                                         label=f"{state}: {int(m.sum())}"))
+    x0, x1, y0, y1 = zoom or (box["xlo"] * um, box["xhi"] * um, y.min() - 1, y.max() + 1)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (µm), periodic")
+    ax.set_ylabel("y (µm), impact direction")
+    ax.legend(loc="upper right", fontsize=8, title="grain-boundary pairs within 1.1 d")
+    s = boundary_summary(pairs)
+    centres = 0.5 * (s["gap_edges"][1:] + s["gap_edges"][:-1]) * um
+    axh.bar(centres, s["gap_counts"], width=np.diff(s["gap_edges"]) * um,
+            color=STATE_COLOURS["open"])
+    axh.set_xlabel("open gap r - r0 (µm)")
+    axh.set_ylabel("pairs")
+    axh.set_title(f"{s['n_open']} open of {s['n_pairs']} pairs", fontsize=10)
+    fig.suptitle(f"{Path(datafile).name}: grain boundaries", fontsize=11)
+    fig.tight_layout()
+    fig.savefig(out, dpi=dpi)
+    plt.close(fig)
+    return out
+
+
 def plot(datafile, out, zoom=None, dpi=200):
     import matplotlib
     matplotlib.use("Agg")
@@ -213,9 +302,20 @@ def main(argv=None):
     ap.add_argument("--zoom", nargs=4, type=float, metavar=("X0", "X1", "Y0", "Y1"),
                     help="window in micrometres")
     ap.add_argument("--dpi", type=int, default=200)
+    ap.add_argument("--boundaries", nargs="?", const="auto", metavar="GBPAIRS",
+                    help="draw the grain-boundary pairs by state (linked, touching, open) and "
+                         "the histogram of the open gaps, from the builder's _gbpairs.txt "
+                         "(default: the data file's prefix + _gbpairs.txt)")
     args = ap.parse_args(argv)
-    out = args.out or str(Path(args.datafile).with_suffix(".png"))
-    plot(args.datafile, out, zoom=args.zoom, dpi=args.dpi)
+    if args.boundaries:
+        data = Path(args.datafile)
+        pairfile = (data.with_name(data.stem + "_gbpairs.txt") if args.boundaries == "auto"
+                    else Path(args.boundaries))
+        out = args.out or str(data.with_name(data.stem + "_boundaries.png"))
+        plot_boundaries(data, pairfile, out, zoom=args.zoom, dpi=args.dpi)
+    else:
+        out = args.out or str(Path(args.datafile).with_suffix(".png"))
+        plot(args.datafile, out, zoom=args.zoom, dpi=args.dpi)
     print(out)
     return 0
 

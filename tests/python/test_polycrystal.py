@@ -353,3 +353,121 @@ def test_pair_coeff_keeps_link_history(run_lmp):
     before, after, later = (printed(run.log, k) for k in ("BEFORE", "AFTER", "LATER"))
     assert before == 3 * 6 * 4 * 2, "a compressed lattice at rmin = r0: every neighbour linked"
     assert after == before and later == before
+
+
+# ---------------------------------------------------------------------------------------------
+# what the builder guarantees: the paper's residual stress, a flat face, the boundary states
+
+RESIDUAL_BOUND_GPA = 0.05     # the paper's bound on the residual stress of grain-boundary elements
+
+
+def residual_stress(restart):
+    """Residual stress of every element of a specimen restart, recomputed here through the LAMMPS
+    Python module, and the grain-boundary elements (those with a link to another grain, the
+    builder's definition): (eq1 components sxx sxy syx syy [Pa], virial pressure / Ae [Pa],
+    grain-boundary mask)."""
+    import lammps
+    from lammps import LMP_STYLE_ATOM, LMP_TYPE_ARRAY
+
+    lmp = lammps.lammps(cmdargs=["-nocite", "-log", "none", "-screen", "none"])
+    try:
+        lmp.commands_string(f"""
+            read_restart {restart}
+            fix props all property/atom mol temperature ghost yes
+            neighbor 2.0e-7 bin
+            comm_modify vel yes
+            run 0 post no
+            compute E all dm2/stress/atom
+            compute S all stress/atom NULL virial
+            compute A all dm2/atom
+            run 0 post no
+        """)
+        eq1 = np.array(lmp.numpy.extract_compute("E", LMP_STYLE_ATOM, LMP_TYPE_ARRAY))[:, :4]
+        virial = np.array(lmp.numpy.extract_compute("S", LMP_STYLE_ATOM, LMP_TYPE_ARRAY))
+        pressure = -0.5 * (virial[:, 0] + virial[:, 1]) / AE
+        eq1 = eq1.copy()
+        lmp.commands_string("neigh_modify exclude molecule/intra all\nrun 0 post no")
+        gb_links = np.array(lmp.numpy.extract_compute("A", LMP_STYLE_ATOM, LMP_TYPE_ARRAY))[:, 0]
+        gb = gb_links > 0
+    finally:
+        lmp.close()
+    return eq1, pressure, gb
+
+
+def test_residual_stress_within_the_papers_bound(small):
+    """After unloading and the anneal every grain-boundary element carries less than 0.05 GPa
+    (the paper's bound), in every Eq. (1) component and in the virial pressure; recomputed here
+    from the restart, and equal to the builder's own report (same state, same computes: to
+    round-off, 1e-6 relative)."""
+    s = small["summary"]
+    eq1, pressure, gb = residual_stress(small["dir"] / "small.restart")
+    assert gb.sum() == s["n_gb_elements"]
+    eq1_max = np.abs(eq1[gb]).max() * 1e-9
+    assert eq1_max == pytest.approx(max(s["eq1_gb_abs_sxx_max_GPa"], s["eq1_gb_abs_syy_max_GPa"],
+                                        s["eq1_gb_abs_sxy_max_GPa"]), rel=1e-6)
+    assert pressure[gb].max() * 1e-9 == pytest.approx(s["virial_gb_pressure_max_GPa"], rel=1e-6)
+    assert eq1_max <= RESIDUAL_BOUND_GPA, f"Eq. (1) residual stress {eq1_max:.3f} GPa"
+    assert np.abs(pressure[gb]).max() * 1e-9 <= RESIDUAL_BOUND_GPA
+    for kind in ("eq1", "virial"):
+        assert max(abs(s[f"{kind}_gb_pressure_min_GPa"]),
+                   abs(s[f"{kind}_gb_pressure_max_GPa"])) <= RESIDUAL_BOUND_GPA
+
+
+def test_without_the_anneal_the_residual_stress_exceeds_the_bound(lmp, dm2_env, tmp_path):
+    """The same specimen built without the anneal (-var anneal no): the springback leaves
+    grain-boundary elements at several times the bound, so the test above can fail."""
+    build(lmp, dm2_env, tmp_path, dict(SMALL, prefix="raw", anneal="no"))
+    eq1, pressure, gb = residual_stress(tmp_path / "raw.restart")
+    assert np.abs(eq1[gb]).max() * 1e-9 > 2 * RESIDUAL_BOUND_GPA
+
+
+FACE_MEAN_UM, FACE_MAX_UM = 0.1, 0.35
+
+
+def test_impact_face_is_flat(small):
+    """The face that meets the impact wall (the bottom) is flat: over 2 um columns the lowest
+    element centre of each column lies within 0.35 um of the specimen's lowest, 0.1 um on average
+    (a specimen relaxed with a free bottom, -var face free, had 0.25 um on average and 1.2 um at
+    most on the default size). At 89 m/s 0.1 um is 1.1 ns of delay."""
+    box, atoms = small["box"], small["atoms"]
+    width = box["xhi"] - box["xlo"]
+    nb = int(math.floor(width / (2.0 * D) + 1e-9))
+    col = np.minimum(np.floor((atoms["x"] - box["xlo"]) / width * nb).astype(int), nb - 1)
+    lowest = np.array([atoms["y"][col == k].min() for k in range(nb)]) - atoms["y"].min()
+    assert lowest.mean() <= FACE_MEAN_UM * 1e-6, f"mean {lowest.mean() * 1e6:.3f} um"
+    assert lowest.max() <= FACE_MAX_UM * 1e-6, f"max {lowest.max() * 1e6:.3f} um"
+
+
+def test_boundary_state_counts_add_up(small):
+    """The grain-boundary pairs within 1.1 d (the pair cutoff) by state: linked, touching
+    unlinked (r <= r0), open (r > r0). Each pair of the builder's list has exactly one state;
+    the touching ones are at r <= r0 and the open ones beyond; the linked count is the summary's
+    grain-boundary link count; and the number of pairs of different grains within 1.1 d,
+    counted here from the data file (periodic in x), is the length of the list."""
+    s = small["summary"]
+    lines = (small["dir"] / "small_gbpairs.txt").read_text().splitlines()
+    head = next(i for i, line in enumerate(lines) if line.startswith("ITEM: ENTRIES"))
+    assert lines[head].split()[2:] == ["id1", "id2", "dist", "linked", "touching", "open"]
+    pairs = np.loadtxt(lines[head + 1:], ndmin=2)
+    id1, id2, dist, linked, touching, open_ = pairs.T
+    assert np.all(linked + touching + open_ == 1)
+    assert np.all(dist[touching == 1] <= D) and np.all(dist[open_ == 1] > D)
+    assert linked.sum() == s["gb_pairs_linked"] == s["gb_links"]
+    assert touching.sum() == s["gb_pairs_touching_unlinked"]
+    assert open_.sum() == s["gb_pairs_open"]
+    assert np.all(dist <= 1.1 * D)
+    box, atoms = small["box"], small["atoms"]
+    width = box["xhi"] - box["xlo"]
+    x, y, mol = atoms["x"], atoms["y"], atoms["mol"]
+    dx = x[:, None] - x[None, :]
+    dx -= width * np.round(dx / width)
+    r = np.hypot(dx, y[:, None] - y[None, :])
+    iu = np.triu_indices(len(x), 1)
+    near = (r[iu] < 1.1 * D) & (mol[iu[0]] != mol[iu[1]])
+    assert near.sum() == len(dist)
+    # the same pairs: each listed pair is of two grains at the listed distance
+    index = {int(t): k for k, t in enumerate(atoms["id"])}
+    a, b = [np.array([index[int(t)] for t in ids]) for ids in (id1, id2)]
+    assert np.all(mol[a] != mol[b])
+    assert np.allclose(r[a, b], dist, rtol=1e-6, atol=0.0)
+    assert 0.0 < s["void_fraction"] == pytest.approx(1.0 - s["density_unloaded"])
