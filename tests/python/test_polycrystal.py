@@ -421,21 +421,34 @@ def test_without_the_anneal_the_residual_stress_exceeds_the_bound(lmp, dm2_env, 
     assert np.abs(eq1[gb]).max() * 1e-9 > 2 * RESIDUAL_BOUND_GPA
 
 
-FACE_MEAN_UM, FACE_MAX_UM = 0.1, 0.35
+FACE_MEAN_UM, FACE_MAX_UM = 0.03, 0.15
 
 
-def test_impact_face_is_flat(small):
-    """The face that meets the impact wall (the bottom) is flat: over 2 um columns the lowest
-    element centre of each column lies within 0.35 um of the specimen's lowest, 0.1 um on average
-    (a specimen relaxed with a free bottom, -var face free, had 0.25 um on average and 1.2 um at
-    most on the default size). At 89 m/s 0.1 um is 1.1 ns of delay."""
-    box, atoms = small["box"], small["atoms"]
+def face_offsets(box, atoms):
+    """Over 2 um columns, the height of each column's lowest element centre above the
+    specimen's lowest (m)."""
     width = box["xhi"] - box["xlo"]
     nb = int(math.floor(width / (2.0 * D) + 1e-9))
     col = np.minimum(np.floor((atoms["x"] - box["xlo"]) / width * nb).astype(int), nb - 1)
-    lowest = np.array([atoms["y"][col == k].min() for k in range(nb)]) - atoms["y"].min()
+    return np.array([atoms["y"][col == k].min() for k in range(nb)]) - atoms["y"].min()
+
+
+def test_impact_face_is_flat(small):
+    """The face that meets the impact wall (the bottom) is flat: the lowest element centre of
+    every 2 um column lies within 0.15 um of the specimen's lowest, 0.03 um on average
+    (measured: 0.009 and 0.10 on this specimen, 0.001 and 0.015 on the default one; at 89 m/s
+    0.1 um is 1.1 ns of delay)."""
+    lowest = face_offsets(small["box"], small["atoms"])
     assert lowest.mean() <= FACE_MEAN_UM * 1e-6, f"mean {lowest.mean() * 1e6:.3f} um"
     assert lowest.max() <= FACE_MAX_UM * 1e-6, f"max {lowest.max() * 1e6:.3f} um"
+
+
+def test_a_free_bottom_leaves_the_face_rough(lmp, dm2_env, tmp_path):
+    """The same specimen relaxed with a free bottom (-var face free) is rough beyond both
+    bounds (measured: 0.26 um on average, 0.61 at most), so the test above can fail."""
+    build(lmp, dm2_env, tmp_path, dict(SMALL, prefix="free", face="free"))
+    lowest = face_offsets(*read_data(tmp_path / "free.data"))
+    assert lowest.mean() > FACE_MEAN_UM * 1e-6 and lowest.max() > FACE_MAX_UM * 1e-6
 
 
 def test_boundary_state_counts_add_up(small):
@@ -469,5 +482,5 @@ def test_boundary_state_counts_add_up(small):
     index = {int(t): k for k, t in enumerate(atoms["id"])}
     a, b = [np.array([index[int(t)] for t in ids]) for ids in (id1, id2)]
     assert np.all(mol[a] != mol[b])
-    assert np.allclose(r[a, b], dist, rtol=1e-6, atol=0.0)
+    assert np.allclose(r[a, b], dist, rtol=1e-8, atol=0.0)    # written with 10 digits
     assert 0.0 < s["void_fraction"] == pytest.approx(1.0 - s["density_unloaded"])
