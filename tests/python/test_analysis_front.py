@@ -119,3 +119,22 @@ def test_missing_stress_columns_are_reported(tmp_path):
     assert not st.results.available
     assert "sxx" in st.results.reason or "press" in st.results.reason
     assert np.isnan(st.results.pressure_mean)
+
+
+@pytest.mark.parametrize("delay", [0.0, 1.5e-9])
+def test_when_the_front_leaves_the_wall(tmp_path, delay):
+    """A flat front that leaves the wall ``delay`` after the impact: the intercept of the fit
+    over its first 15 um (t0_start) is the delay within 0.1 ns (positions good to ~0.2 um at
+    3.9 km/s: 0.05 ns); every column's front is above its first 1 um cell within one dump
+    interval (0.5 ns) after delay + 1 um / 3.9 km/s."""
+    path = step_front_run(tmp_path / "run", v=89.0, us=4000.0, nx=24, ny=40, wobble=0.0,
+                          nframes=14, delay=delay)
+    run = RunDir(path)
+    front = ShockFront(run.universe, run.params, run.reference).run()
+    r = front.results
+    assert r.t0_start == pytest.approx(delay, abs=0.1e-9)
+    first = delay + 1e-6 / (4000.0 - 89.0)
+    assert np.all(r.column_start >= first - 1e-12)
+    assert np.all(r.column_start <= first + 0.5e-9 + 1e-12)
+    summary = front.summary()
+    assert summary["column_start_max"] == pytest.approx(np.max(r.column_start))

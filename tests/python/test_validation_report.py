@@ -27,7 +27,7 @@ def fake_run(v, seed, tmp=None, **over):
          "v": float(v), "seed": seed, "n_elements": 12000, "n_grains": 100,
          "specimen_width": 96e-6, "specimen_length": 140e-6, "notes": [],
          "front": {"at_time": {"mean": 40e-6, "p05": 36e-6, "p95": 44e-6, "std": 2e-6},
-                   "shock_speed": 4100.0},
+                   "shock_speed": 4100.0, "t0_start": 0.1e-9},
          "stress": {"pressure": 8.2e9, "stress_yy": 9e9, "pressure_jump": 9.6e9},
          "freesurface": {"du_fs": 14.0 if v < 120 else 40.0, "n_grains": 8,
                          "du_p_over_up": 0.08, "t_max_dispersion": 30e-9,
@@ -62,15 +62,15 @@ def fake_run(v, seed, tmp=None, **over):
 
 
 def test_verdict_outside_with_the_deviation_from_the_band():
-    vd = val.evaluate(check("R2"), [27e-6])
+    vd = val.evaluate(check("R2", label="mean front at 14 ns"), [27e-6])
     assert vd["status"] == "outside"
     assert vd["text"] == "outside: 27 µm vs 35–45 µm (−23 %)"
-    vd = val.evaluate(check("R2"), [(1, 50e-6), (2, 52e-6)])
+    vd = val.evaluate(check("R2", label="mean front at 14 ns"), [(1, 50e-6), (2, 52e-6)])
     assert vd["status"] == "outside" and "(+13 %)" in vd["text"] and "(0/2 seeds)" in vd["text"]
 
 
 def test_verdict_within_counts_the_seeds_inside():
-    vd = val.evaluate(check("R2"), [(1, 40e-6), (2, 44e-6), (3, 47e-6)])
+    vd = val.evaluate(check("R2", label="mean front at 14 ns"), [(1, 40e-6), (2, 44e-6), (3, 47e-6)])
     assert vd["status"] == "within" and vd["text"] == "within band (2/3 seeds)"
     assert vd["mean"] == pytest.approx(131e-6 / 3)
     assert vd["std"] == pytest.approx(np.std([40e-6, 44e-6, 47e-6], ddof=1))
@@ -175,7 +175,8 @@ def test_findings_md_and_no_findings(tmp_path, runs):
 
 def test_verdicts_in_the_table(tmp_path, runs):
     text = build_report(runs, tmp_path, detector=False)[0].read_text()
-    assert "| within band (2/2 seeds) |" in table_line(text, "R2", 89)
+    assert "mean front at 14 ns: within band (2/2 seeds); front leaves the wall at: within " \
+        "band (2/2 seeds) |" in table_line(text, "R2", 89)
     r5 = table_line(text, "R5", 89)
     assert "14 m/s (n = 2)" in r5
     assert "length-dependent" in table_line(text, "R8", 250)

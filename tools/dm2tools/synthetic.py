@@ -131,9 +131,11 @@ def write_breaks(path, events, box=(0, 1, 0, 1)):
 
 
 def step_front_run(path, v=89.0, us=4000.0, nx=24, ny=30, wobble=3e-6, wavelength=None,
-                   width_rise=1.5e-6, noise=2.0, dt=1e-11, every=50, nframes=12, seed=1):
+                   width_rise=1.5e-6, noise=2.0, dt=1e-11, every=50, nframes=12, seed=1,
+                   delay=0.0):
     """A run directory with a front of shock speed ``us`` (relative to the material ahead, which
-    moves at -v): in the lab at y_wall + (us - v) t + wobble sin(2 pi x / wavelength).
+    moves at -v): in the lab at y_wall + (us - v) max(t - delay, 0) + wobble sin(2 pi x /
+    wavelength) (``delay``: the front leaves the wall that late).
 
     Ahead of the front the elements move at -v, behind it at rest, with a tanh rise of width
     ``width_rise`` and Gaussian noise of ``noise`` m/s on each velocity component. Positions do
@@ -150,7 +152,8 @@ def step_front_run(path, v=89.0, us=4000.0, nx=24, ny=30, wobble=3e-6, wavelengt
     for k in range(nframes):
         step = k * every
         t = step * dt
-        yf = y_wall + (us - v) * t + wobble * np.sin(2 * np.pi * pos[:, 0] / wavelength)
+        yf = (y_wall + (us - v) * max(t - delay, 0.0)
+              + wobble * np.sin(2 * np.pi * pos[:, 0] / wavelength))
         u = v * 0.5 * (1 - np.tanh((pos[:, 1] - yf) / (0.5 * width_rise)))
         vel = np.zeros_like(pos)
         vel[:, 1] = u - v

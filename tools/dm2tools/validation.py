@@ -95,7 +95,11 @@ BANDS = {
     "R1": (Check("R1", 250, "p behind the front", "stress.pressure", 7e9, 9e9, 8.0e9, GPA,
                  "GPa", source="the paper's 8.0 GPa ± 1 GPa (project's choice)"),),
     "R2": (Check("R2", 89, "mean front at 14 ns", "front.at_time.mean", 35e-6, 45e-6, None, UM,
-                 "µm", source="the paper's range, 35–45 µm from the impact end"),),
+                 "µm", source="the paper's range, 35–45 µm from the impact end"),
+           Check("R2", 89, "front leaves the wall at", "front.t0_start", -0.5e-9, 0.5e-9, 0.0,
+                 NS, "ns", source="the specimen meets the wall at t = 0 (the paper's set-up): "
+                 "the zero-height time of a fit over the front's first 15 µm, within "
+                 "± 0.5 ns (project's check of the flat impact face)")),
     "R3": (Check("R3", 89, "largest vortex d", "vortices.snapshot.0.diameter", 10e-6, 15e-6,
                  None, UM, "µm", source="the paper's 10–15 µm across",
                  none_text="no vortex at the 14 ns frame"),

@@ -133,13 +133,16 @@ class ShockFront(Dm2Analysis):
     in the specimen; profile (F, nrow) width-averaged u_y for the x-t diagram, profile_y (nrow,);
     front_speed (lab frame), shock_speed (U_s = front_speed + v, relative to the material
     ahead), shock_speed_err, t0 (the fit's time at zero height), t_arrival (at the free
-    surface), fit_frames;
+    surface), fit_frames; t0_start (the zero-height time of a fit over the first
+    start_height of the path only: when the front left the wall), column_start (per column,
+    the first dump time at which its front is above the first cell: when the column met the
+    wall, to the dump interval);
     at_time: dict of the front at time_of_interest.
     """
 
     def __init__(self, atoms, params, reference=None, column_width=2e-6, bin_height=1e-6,
                  level=0.5, jump=None, fit_start=5e-6, fit_margin=5e-6,
-                 time_of_interest=14e-9, **kwargs):
+                 time_of_interest=14e-9, start_height=15e-6, **kwargs):
         super().__init__(atoms, params, reference, **kwargs)
         self.column_width = column_width
         self.bin_height = bin_height
@@ -148,6 +151,7 @@ class ShockFront(Dm2Analysis):
         self.fit_start = fit_start
         self.fit_margin = fit_margin
         self.time_of_interest = time_of_interest
+        self.start_height = start_height
 
     def _prepare(self):
         super()._prepare()
@@ -203,6 +207,18 @@ class ShockFront(Dm2Analysis):
         r.shock_speed = a + self.params.v
         r.t0 = -b / a if np.isfinite(a) and a != 0 else np.nan
         r.t_arrival = (length - b) / r.shock_speed if np.isfinite(a) and a > 0 else np.nan
+        # when the front leaves the wall: the intercept of a fit over its first start_height
+        # only (the whole path's fit extrapolates a front that slows down as it runs), and per
+        # column the first frame in which its front is above the first cell
+        early = r.inside & (r.mean_position > 0.0) & (r.mean_position <= self.start_height)
+        ae, be, _ = fit_line(r.time[early], r.mean_position[early]) if early.sum() >= 3 else (
+            np.nan, np.nan, np.nan)
+        r.t0_start = -be / ae if np.isfinite(ae) and ae != 0 else np.nan
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            started = np.nan_to_num(self._fronts, nan=-1.0) >= self.bin_height
+        first = np.where(started.any(axis=0), started.argmax(axis=0), -1)
+        r.column_start = np.where(first >= 0, r.time[np.maximum(first, 0)], np.nan)
         r.at_time = self.front_at(self.time_of_interest)
 
     def front_at(self, time):
@@ -230,6 +246,11 @@ class ShockFront(Dm2Analysis):
             "front_speed": r.front_speed,
             "shock_speed_jump": hug.shock_speed(self.jump), "t0": r.t0,
             "t_arrival": r.t_arrival, "fit_frames": int(len(r.fit_frames)),
+            "t0_start": r.t0_start, "start_height": self.start_height,
+            "column_start_max": float(np.nanmax(r.column_start))
+            if np.isfinite(r.column_start).any() else np.nan,
+            "column_start_mean": float(np.nanmean(r.column_start))
+            if np.isfinite(r.column_start).any() else np.nan,
             "column_width": self.column_width, "bin_height": self.bin_height,
             "specimen_length": self.reference.length, "specimen_width": self.reference.width,
         }
