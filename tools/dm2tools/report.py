@@ -32,32 +32,9 @@ from pathlib import Path
 import numpy as np
 
 from .pipeline import clean
+from .validation import by_velocity, get  # noqa: F401 (get: part of this module's API)
 
 GPA, UM, NS = 1e-9, 1e6, 1e9
-
-
-def get(metrics, path):
-    """metrics["a"]["b"]... for path "a.b..." (None if any part is missing)."""
-    cur = metrics
-    for key in path.split("."):
-        if isinstance(cur, list):
-            try:
-                cur = cur[int(key)]
-            except (ValueError, IndexError):
-                return None
-        elif isinstance(cur, dict) and key in cur:
-            cur = cur[key]
-        else:
-            return None
-    return cur
-
-
-def by_velocity(runs):
-    """{v: [metrics, ...]} with v rounded to 1 m/s."""
-    out = {}
-    for m in runs:
-        out.setdefault(int(round(m["v"])), []).append(m)
-    return dict(sorted(out.items()))
 
 
 def stats(values):
