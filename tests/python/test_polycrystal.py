@@ -181,19 +181,26 @@ def test_compacted_grains_keep_their_lattice(small):
 # grains and links, from the restart
 
 
+def open_specimen(restart):
+    """A LAMMPS instance (Python module) with the specimen restart read back as the decks do."""
+    import lammps
+
+    lmp = lammps.lammps(cmdargs=["-nocite", "-log", "none", "-screen", "none"])
+    lmp.commands_string(f"""
+        read_restart {restart}
+        fix props all property/atom mol temperature ghost yes
+        neighbor 2.0e-7 bin
+        comm_modify vel yes
+    """)
+    return lmp
+
+
 @pytest.fixture(scope="module")
 def links(small, dm2_env):
     """From the restart, through the LAMMPS Python module: ids, mol, and the linked pairs."""
-    import lammps
-
-    restart = small["dir"] / "small.restart"
-    lmp = lammps.lammps(cmdargs=["-nocite", "-log", "none", "-screen", "none"])
+    lmp = open_specimen(small["dir"] / "small.restart")
     try:
-        lmp.commands_string(f"""
-            read_restart {restart}
-            fix props all property/atom mol temperature ghost yes
-            neighbor 2.0e-7 bin
-            comm_modify vel yes
+        lmp.commands_string("""
             compute X all pair dm2
             compute pl all pair/local dist p1
             compute ids all property/local patom1 patom2
@@ -366,16 +373,11 @@ def residual_stress(restart):
     Python module, and the grain-boundary elements (those with a link to another grain, the
     builder's definition): (eq1 components sxx sxy syx syy [Pa], virial pressure / Ae [Pa],
     grain-boundary mask)."""
-    import lammps
     from lammps import LMP_STYLE_ATOM, LMP_TYPE_ARRAY
 
-    lmp = lammps.lammps(cmdargs=["-nocite", "-log", "none", "-screen", "none"])
+    lmp = open_specimen(restart)
     try:
-        lmp.commands_string(f"""
-            read_restart {restart}
-            fix props all property/atom mol temperature ghost yes
-            neighbor 2.0e-7 bin
-            comm_modify vel yes
+        lmp.commands_string("""
             run 0 post no
             compute E all dm2/stress/atom
             compute S all stress/atom NULL virial
