@@ -7,7 +7,9 @@ not from the C++, and uses the general powers (no m = 1, n = 2 fast path):
 
     F(r) = alpha m n / (r0 (n - m)) [ (r/r0)^-(n+1) - (r/r0)^-(m+1) ]    (positive = repulsion)
     v_s  = v_j - v_i - (q_ji w_j + q_ij w_i) x n,  q_ij = r R_i / (R_i + R_j),  q_ji = r - q_ij
-    f_i  = (c_n (v_s . n) - F) n + c_t v_t,         f_j = -f_i
+    f_i  = (f_Dn - F) n + c_t v_t,  f_Dn = c_n (v_s . n),  f_j = -f_i
+    (an unlinked contact's f_Dn at most F: it never pulls, pair_style dm2 contact/damping
+    limited, the default)
     t_i  = q_ij n x (c_t v_t),  t_j = q_ji n x (c_t v_t)
 
 A pair is linked at the first run if r < rlink (pair_style dm2 ... link/init rlink) or
@@ -159,7 +161,9 @@ def reference_forces(atoms, box, periodic, c, linked_pairs, cutoff=CUTOFF):
         fc = np.where(capped, -cap, fc)
     ct = c.get("ct", 0.0)
     ftan = ct * vt
-    fi = (c["cn"] * vn - fc)[:, None] * nv + ftan
+    fdn = c["cn"] * vn
+    fdn = np.where(linked, fdn, np.minimum(fdn, fc))    # contact/damping limited
+    fi = (fdn - fc)[:, None] * nv + ftan
     nxf = np.cross(nv, ftan)
     np.add.at(f, i, fi)
     np.add.at(f, j, -fi)
