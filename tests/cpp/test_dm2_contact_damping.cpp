@@ -13,6 +13,7 @@
 // an attraction (i pulled towards j) and f . n < 0 a repulsion.
 
 #include "dm2_law.h"
+#include "dm2_test_pair.h"
 
 #include <gtest/gtest.h>
 
@@ -213,15 +214,7 @@ Bounce bounce(const Coeffs &c, double v0, double dt, int nsteps)
   double hist[NHIST] = {};
   PairResult out;
   auto force = [&](int setup) {
-    PairState s;
-    s.del[0] = x[1] - x[0];
-    s.r = std::fabs(s.del[0]);
-    s.radi = s.radj = 0.5 * c.r0;
-    s.vi[0] = v[0];
-    s.vj[0] = v[1];
-    s.dt = dt;
-    s.setup = setup;
-    compute_pair(c, s, hist, out);
+    compute_pair(c, axial_pair(c, x, v, dt, setup), hist, out);
     return out.f[0];
   };
   double f = force(1);

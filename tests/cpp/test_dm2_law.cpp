@@ -9,6 +9,7 @@
 // i (j gets -f); fcentral > 0 is repulsive; epot = U(r) + alpha (zero at r0).
 
 #include "dm2_law.h"
+#include "dm2_test_pair.h"
 
 #include <gtest/gtest.h>
 
@@ -979,15 +980,7 @@ Ledger verlet(const Coeffs &c, double mass, double v0, double dt, int nsteps)
   double hist[NHIST] = {1.0};
   PairResult out;
   auto force = [&](int setup) {
-    PairState s;
-    s.del[0] = x[1] - x[0];
-    s.r = std::fabs(s.del[0]);
-    s.radi = s.radj = 0.5 * c.r0;
-    s.vi[0] = v[0];
-    s.vj[0] = v[1];
-    s.dt = dt;
-    s.setup = setup;
-    compute_pair(c, s, hist, out);
+    compute_pair(c, axial_pair(c, x, v, dt, setup), hist, out);
     return out.f[0];    // force on i; j gets the opposite
   };
   double f = force(1);
