@@ -54,7 +54,9 @@ def test_analyze_a_real_run(dm2, dm2_env, lmp, tmp_path):
     dm2("analyze", run, "--quiet")
     out = run / "analysis"
     m = json.loads((out / "metrics.json").read_text())
-    assert m["v"] == 89.0 and m["n_elements"] == 980
+    # the specimen's elements (the 40 frozen wall elements are not counted), as run.json says
+    assert m["v"] == 89.0 and m["n_elements"] == 940
+    assert json.loads((run / "run.json").read_text())["n_elements"] == 940
     assert m["front"]["shock_speed"] == pytest.approx(4000, rel=0.05)
     assert m["stress"]["available"] and m["stress"]["stress_yy"] > 2e9
     assert m["freesurface"]["source"] == "fs_grains.txt"

@@ -101,7 +101,7 @@ def run_metrics(run, analyses, surface, breaks):
     p = run.params
     hug = p.hugoniot
     m = {"run": str(run.path), "v": p.v, "seed": p.seed, "dt": p.dt,
-         "frame_interval": p.frame_interval, "n_elements": int(len(run.reference.ids)),
+         "frame_interval": p.frame_interval, "n_elements": int(run.reference.specimen.sum()),
          "n_grains": int(len(np.unique(run.reference.mol[run.reference.specimen]))),
          "specimen_width": run.reference.width, "specimen_length": run.reference.length,
          "jump": {"up": p.v, "shock_speed": hug.shock_speed(p.v),

@@ -362,7 +362,7 @@ dump            d all custom 50 ${out}/dump.lammpstrj.gz id mol type x y z vx vy
 dump_modify     d colname c_pt temp colname c_s[1] sxx colname c_s[2] sxy colname c_s[3] syx &
                 colname c_s[4] syy colname c_s[5] press colname c_a[1] links
 print           """{"v": ${v}, "seed": ${seed}, "dt": 1e-11, "dump_every": 50,
- "width": 2e-05, "length": 4.04e-05, "y_wall": 1.2e-06, "n_elements": 980, "n_grains": 16,
+ "width": 2e-05, "length": 4.04e-05, "y_wall": 1.2e-06, "n_elements": 940, "n_grains": 16,
  "rho0": 8930, "c0": 3940, "s": 1.489, "eta": 25.9}""" file ${out}/run.json screen no
 timestep        1e-11
 thermo          500
