@@ -117,9 +117,7 @@ static inline bool central_pair(const Coeffs &c, const PairState &s, double *his
   for (int k = 0; k < 3; ++k) vs[k] = s.vj[k] - s.vi[k] - wxn[k];
   const double vnn = dot3(vs, nv);
   const double fdprev[3] = {hist[H_FDX], hist[H_FDY], hist[H_FDZ]};
-  // an unlinked contact does not pull: its damping is at most the repulsion fc >= 0
-  double fdn = c.cn * vnn;
-  if (!linked && c.limit_damping && fdn > fc) fdn = fc;
+  const double fdn = central_damping(c, linked, vnn, fc);
   const double fdamp[3] = {fdn * nv[0], fdn * nv[1], fdn * nv[2]};
   // the previous damping force was central (through both centres): no torque, so its
   // work is done on the relative translational velocity only
@@ -291,11 +289,7 @@ void compute_pair_general(const Coeffs &c, const PairState &s, double *hist, Pai
     epot = central_energy(c, r);
   }
 
-  // central damping: an unlinked contact (fc >= 0, the repulsive branch) does not pull, so
-  // with contact/damping limited its damping is at most fc and the normal force fc - fdn
-  // stays >= 0; links are never limited (they carry tension)
-  double fdn = c.cn * vnn;
-  if (!linked && c.limit_damping && fdn > fc) fdn = fc;
+  const double fdn = central_damping(c, linked, vnn, fc);
 
   // Coulomb friction of an unlinked contact caps its spring at mu |F_n|
   if (!linked && spring) {

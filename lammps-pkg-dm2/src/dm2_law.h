@@ -141,6 +141,15 @@ inline double central_energy(const Coeffs &c, double r)
   return c.epre * (c.m * std::pow(inv, c.n) - c.n * std::pow(inv, c.m)) + c.alpha;
 }
 
+// central damping force c_n v_n along n (positive when the pair separates); an unlinked
+// contact (fc >= 0, the repulsive branch) does not pull: with limit_damping its damping is at
+// most fc, so that fc - damping >= 0. Links are never limited (they carry tension).
+inline double central_damping(const Coeffs &c, bool linked, double vn, double fc)
+{
+  const double f = c.cn * vn;
+  return (!linked && c.limit_damping && f > fc) ? fc : f;
+}
+
 // tension yield force at pair temperature temp (0 K value when tmelt = 0)
 inline double yield_force(const Coeffs &c, double temp)
 {
