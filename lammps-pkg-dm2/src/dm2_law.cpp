@@ -141,6 +141,54 @@ static inline bool central_pair(const Coeffs &c, const PairState &s, double *his
   return true;
 }
 
+/* ----------------------------------------------------------------------
+   The force the pair applied in the step its history was stored at, from that
+   history alone: the central force of the stored rest length, the stored damping force, the stored tangential
+   spring. Used at the start of a run that continues that step (SETUP_CONTINUE:
+   a checkpoint read back), where the velocities are full-step ones and a damping
+   force made from them would differ from the one the step applied. Nothing is
+   changed or dissipated: the step already tallied it.
+------------------------------------------------------------------------- */
+
+static void stored_pair(const Coeffs &c, const PairState &s, const double *hist, PairResult &out)
+{
+  const double r = s.r;
+  const bool linked = hist[H_LINK] > 0.5;
+  out.linked = linked ? 1 : 0;
+  if (!linked && r > c.r0) {
+    out.active = 0;
+    out.has_torque = 0;
+    return;
+  }
+  const double rinv = 1.0 / r;
+  const double nv[3] = {s.del[0] * rinv, s.del[1] * rinv, s.del[2] * rinv};
+  const double reff = linked ? r - hist[H_DPL] : r;
+  // a link on the yield plateau was left at its yield length (reff = ry): no cap again, the
+  // temperatures have moved on since the step
+  const double fc = central_force(c, reff);
+  const double dt[3] = {hist[H_DTX], hist[H_DTY], hist[H_DTZ]};
+  const double fdamp[3] = {hist[H_FDX], hist[H_FDY], hist[H_FDZ]};
+  // the damping force is central without tangential damping (ct = 0): no tangential part
+  // made of its round-off, which would give torques the step did not apply
+  const double fdn = dot3(fdamp, nv);
+  double ftan[3];
+  for (int k = 0; k < 3; ++k) ftan[k] = (c.ct > 0.0 ? fdamp[k] - fdn * nv[k] : 0.0) + c.kt * dt[k];
+  out.has_torque = c.ct > 0.0 || c.kt > 0.0;
+  const double fnorm = fdn - fc;
+  for (int k = 0; k < 3; ++k) out.f[k] = fnorm * nv[k] + ftan[k];
+  const double rsum = s.radi + s.radj;
+  const double qi = rsum > 0.0 ? r * s.radi / rsum : 0.5 * r;
+  double nxf[3];
+  cross3(nv, ftan, nxf);
+  for (int k = 0; k < 3; ++k) {
+    out.ti[k] = qi * nxf[k];
+    out.tj[k] = (r - qi) * nxf[k];
+  }
+  out.fcentral = fc;
+  out.epot = central_energy(c, reff) + 0.5 * c.kt * dot3(dt, dt);
+  out.active = 1;
+}
+
 void compute_pair(const Coeffs &c, const PairState &s, double *hist, PairResult &out)
 {
   if (c.central_only && !s.setup && central_pair(c, s, hist, out)) return;
@@ -153,6 +201,10 @@ void compute_pair_general(const Coeffs &c, const PairState &s, double *hist, Pai
   out.fcentral = out.epot = out.ediss = 0.0;
   out.event = EV_NONE;
   out.has_torque = 1;
+  if (s.setup == SETUP_CONTINUE) {
+    stored_pair(c, s, hist, out);
+    return;
+  }
 
   const double r = s.r;
   bool linked = hist[H_LINK] > 0.5;

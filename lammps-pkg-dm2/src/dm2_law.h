@@ -160,6 +160,8 @@ inline double yield_force(const Coeffs &c, double temp)
 // r at which the tensile force of the bond equals f (r0 <= r <= xpeak r0)
 double tensile_root(const Coeffs &c, double f);
 
+enum SetupMode { SETUP_STEP = 0, SETUP_START = 1, SETUP_CONTINUE = 2 };
+
 struct PairState {
   // geometry: del = x_j - x_i, r = |del|, radii of i and j
   double del[3] = {0.0, 0.0, 0.0};
@@ -170,8 +172,11 @@ struct PairState {
   double wi[3] = {0.0, 0.0, 0.0}, wj[3] = {0.0, 0.0, 0.0};
   double temp = 0.0;     // pair temperature for the yield force
   double dt = 0.0;       // time step (for history increments and dissipation)
-  int setup = 0;         // 1 at the start of a run: forces from the stored state,
-                         //   no increment of the tangential displacement
+  int setup = 0;         // SETUP_STEP (0) in a step; SETUP_START (1) at the start of a run:
+                         //   forces from the stored state, no increment of the tangential
+                         //   displacement; SETUP_CONTINUE (2) at the start of a run that
+                         //   continues the step the history was stored at (a checkpoint):
+                         //   the force that step applied, nothing changed or dissipated
   int need_energy = 1;   // 0: epot may be left out (no energy tally this step)
 };
 

@@ -18,6 +18,7 @@
 #include "modify.h"
 #include "neigh_list.h"
 #include "neighbor.h"
+#include "output.h"
 #include "math_const.h"
 #include "update.h"
 
@@ -68,6 +69,9 @@ PairDM2::PairDM2(LAMMPS *lmp) : Pair(lmp)
   stress_flag = reverse_stress = 0;
   peratom_flag = reverse_peratom = 0;
   ediss_cum = nbreak_cum = nlink_cum = 0.0;
+  checkpoint_cum[0] = checkpoint_cum[1] = checkpoint_cum[2] = 0.0;
+  checkpoint_cum_step = continue_step = -1;
+  continue_cum_pending = 0;
   record_events_flag = 0;
 
   // placeholder so that the history fix keeps its place in the fix list. The ID is
@@ -166,6 +170,16 @@ void PairDM2::compute(int eflag, int vflag)
   // the setup of a run (and the initial links) through the general law for every pair;
   // the steps of a run through the loop with the inline common case
   double nlinks_now = 0.0;
+  const int mode = setup_mode();
+  if (mode == SETUP_CONTINUE && continue_cum_pending) {
+    // the cumulative values of the checkpoint, held by rank 0 (compute pair sums the ranks)
+    const int me0 = comm->me == 0;
+    ediss_cum = me0 ? checkpoint_cum[0] : 0.0;
+    nbreak_cum = me0 ? checkpoint_cum[1] : 0.0;
+    nlink_cum = me0 ? checkpoint_cum[2] : 0.0;
+    continue_cum_pending = 0;
+  }
+  if (!update->setupflag) continue_step = -1;    // a step was made: nothing to continue
   if (!fastpath || update->setupflag || linkinit_pending) nlinks_now = eval_general(dostress);
   else if (nhist == NHIST_CENTRAL_2D) nlinks_now = dispatch<NHIST_CENTRAL_2D, true>(dostress);
   else if (nhist == NHIST_2D) nlinks_now = dispatch<NHIST_2D, true>(dostress);
@@ -190,6 +204,26 @@ void PairDM2::compute(int eflag, int vflag)
   // the links now are counted on the steps energy is tallied, the steps compute pair
   // reads pvector on (the cumulative values are kept up to date every step)
   if (evflag) pvector[3] = nlinks_now;
+
+  // a restart file written at the end of this step (during a run) is a checkpoint: it
+  // carries the cumulative values of all ranks (write_restart_settings runs on rank 0 only)
+  if (update->whichflag && output->restart_flag && output->next_restart == update->ntimestep) {
+    MPI_Allreduce(pvector, checkpoint_cum, 3, MPI_DOUBLE, MPI_SUM, world);
+    checkpoint_cum_step = update->ntimestep;
+  }
+}
+
+/* ----------------------------------------------------------------------
+   how the pairs start: in a step, at the start of a run afresh, or at the start of a
+   run that continues the step of the checkpoint it was read from (the step number is
+   the checkpoint's and no step was made since; a reset_timestep starts afresh)
+------------------------------------------------------------------------- */
+
+int PairDM2::setup_mode() const
+{
+  if (!update->setupflag) return SETUP_STEP;
+  if (continue_step >= 0 && update->ntimestep == continue_step) return SETUP_CONTINUE;
+  return SETUP_START;
 }
 
 /* ----------------------------------------------------------------------
@@ -693,7 +727,7 @@ int PairDM2::pair_general(int i, int j, int gb, const Coeffs &c, double rsq, dou
 
   PairState s;
   s.dt = update->dt;
-  s.setup = update->setupflag;
+  s.setup = setup_mode();
   s.need_energy = eflag_either;
   s.del[0] = dx;
   s.del[1] = dy;
@@ -1132,7 +1166,9 @@ void PairDM2::read_restart(FILE *fp)
 
 /* ----------------------------------------------------------------------
    the settings: cutoff, link/init distance, whether the initial links were made, and one int
-   that holds gb_used in bit 0 and the contact/damping setting in bits 1-2 (1 limited, 2 full).
+   that holds gb_used in bit 0, the contact/damping setting in bits 1-2 (1 limited, 2 full)
+   and in bit 3 whether the file is a checkpoint, followed then by the cumulative dissipated
+   energy, broken links and new links of all ranks.
    Files written before contact/damping existed have 0 there (gb_used was 0 or 1): they are
    read with the default, limited. The layout of the file is otherwise unchanged, so old and
    new files are read alike (LAMMPS' restart sections carry no size to grow them by).
@@ -1144,8 +1180,11 @@ void PairDM2::write_restart_settings(FILE *fp)
   fwrite(&rlink, sizeof(double), 1, fp);
   const int done = linkinit_done || linkinit_pending ? 1 : 0;
   fwrite(&done, sizeof(int), 1, fp);
-  const int flags = (gb_used ? 1 : 0) | ((damp_full ? 2 : 1) << 1);
+  // a checkpoint (written at the end of a step of a run): bit 3, then its cumulative values
+  const int checkpoint = update->whichflag && checkpoint_cum_step == update->ntimestep;
+  const int flags = (gb_used ? 1 : 0) | ((damp_full ? 2 : 1) << 1) | (checkpoint ? 8 : 0);
   fwrite(&flags, sizeof(int), 1, fp);
+  if (checkpoint) fwrite(checkpoint_cum, sizeof(double), 3, fp);
 }
 
 void PairDM2::read_restart_settings(FILE *fp)
@@ -1161,6 +1200,15 @@ void PairDM2::read_restart_settings(FILE *fp)
   MPI_Bcast(&rlink, 1, MPI_DOUBLE, 0, world);
   MPI_Bcast(&linkinit_done, 1, MPI_INT, 0, world);
   MPI_Bcast(&flags, 1, MPI_INT, 0, world);
+  if (flags & 8) {
+    if (comm->me == 0) utils::sfread(FLERR, checkpoint_cum, sizeof(double), 3, fp, nullptr, error);
+    MPI_Bcast(checkpoint_cum, 3, MPI_DOUBLE, 0, world);
+    continue_step = update->ntimestep;    // the header (read before) set the step
+    continue_cum_pending = 1;
+  } else {
+    continue_step = -1;
+    continue_cum_pending = 0;
+  }
   gb_used = flags & 1;
   const int damping = (flags >> 1) & 3;    // 0: written before contact/damping existed
   if (damping > 2) error->all(FLERR, "Pair style dm2: unknown contact/damping in restart file");

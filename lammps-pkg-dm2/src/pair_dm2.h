@@ -124,6 +124,14 @@ class PairDM2 : public Pair {
   int nmax;
   double ediss_cum;               // cumulative dissipated energy of this rank's pairs
   double nbreak_cum, nlink_cum;   // cumulative broken bonds and new links
+  // checkpoints (restart files written during a run, e.g. by the restart command): they
+  // carry the global cumulative values, and a run that starts at the step a checkpoint
+  // was written at continues that step (SETUP_CONTINUE) instead of starting afresh
+  double checkpoint_cum[3];       // ediss_cum, nbreak_cum, nlink_cum summed over the ranks
+  bigint checkpoint_cum_step;     // the step checkpoint_cum was summed at (-1: never)
+  bigint continue_step;           // step of the checkpoint read (-1: none to continue)
+  int continue_cum_pending;       // the checkpoint's cumulative values are still to restore
+  int setup_mode() const;         // DM2::SetupMode of the current force computation
   int record_events_flag;
   int stress_flag;
   int peratom_flag;
