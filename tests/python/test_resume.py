@@ -1,0 +1,224 @@
+"""Checkpoints, resume and guarded run folders of inputs/impact.in (runfolder.sh).
+
+A run killed with kill -9 after a checkpoint and resumed with -var resume yes must give the
+outputs of the uninterrupted run: every dump frame once, equal in every column to the 7
+digits the dump writes (positions, velocities, temperatures, links, stress), the energy
+series to round-off, the free-surface series and the broken links identical. Measured (24 x
+36 um specimen, 89 m/s, 100 ns, killed after the checkpoint at step 4000): positions,
+temperatures and links are equal in every frame; velocities and stresses differ at most by a
+flip of their 7th digit (1.2e-7 of the largest value of the column); energy.txt differs by at
+most 1.3e-13 of the total energy (4e-15 J, in the potential energy: its sum runs over other
+neighbour lists after the resume);
+the box bounds in the dump headers differ by 4e-10 m, the shrink-wrapped y extent of the
+box, which LAMMPS sets anew when the resumed run starts. Without pair dm2's continuation of
+the checkpoint's step (the damping forces recomputed from full-step velocities), the energy
+series differs by ~1e-6 and the dumps in their 5th digit: the tolerances below catch that.
+"""
+
+import gzip
+import json
+import shutil
+import signal
+import subprocess
+import time
+
+import numpy as np
+import pytest
+
+SMALL = ["-var", "width", "24e-6", "-var", "length", "36e-6", "-var", "seed", "4242",
+         "-var", "v", "89", "-var", "dump_ns", "0.5"]
+# 10000 steps, checkpoints every 2000: killed after the one at step 4000
+RUN = ["-var", "tend", "100e-9", "-var", "checkpoint_ns", "20"]
+KILL_AFTER = 4000
+# energy.txt: difference resumed vs straight relative to the total energy (measured 1.3e-13;
+# a damping force from full-step velocities gives ~1e-6)
+ENERGY_RTOL = 1e-11
+# dump columns: difference relative to the column's largest value (the dump has 7 digits)
+DUMP_RTOL = 5e-7
+
+
+@pytest.fixture(scope="module")
+def spec(tmp_path_factory, repo_root, dm2_env, lmp):
+    work = tmp_path_factory.mktemp("resume")
+    prefix = work / "spec"
+    cmd = [lmp, "-nocite", "-in", "build_polycrystal.in", "-log", "none", "-var", "prefix",
+           str(prefix), *SMALL[:6]]
+    proc = subprocess.run(cmd, cwd=repo_root / "inputs", env=dm2_env, capture_output=True,
+                          text=True, timeout=900)
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    return dict(work=work, spec=prefix)
+
+
+def command(lmp, dm2_env, spec, out, np_=1, extra=()):
+    # extra first: of a -var given twice LAMMPS keeps the first
+    cmd = [lmp, "-nocite", "-in", "impact.in", "-log", "none", "-var", "specimen",
+           str(spec["spec"]), "-var", "out", str(out), *extra, *SMALL, *RUN]
+    if np_ > 1:
+        cmd = [shutil.which("mpirun", path=dm2_env["PATH"]), "-np", str(np_)] + cmd
+    return cmd
+
+
+def run(repo_root, dm2_env, cmd, ok=True):
+    proc = subprocess.run(cmd, cwd=repo_root / "inputs", env=dm2_env, capture_output=True,
+                          text=True, timeout=900)
+    if ok:
+        assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
+    return proc
+
+
+def run_killed(repo_root, dm2_env, cmd, out, after_step):
+    """Start cmd, kill -9 its process group once the checkpoint of after_step exists."""
+    proc = subprocess.Popen(cmd, cwd=repo_root / "inputs", env=dm2_env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    ckpt = out / f"checkpoint.{after_step}.restart"
+    t0 = time.time()
+    while not ckpt.is_file():
+        assert proc.poll() is None, "the run ended before its checkpoint"
+        assert time.time() - t0 < 600, "no checkpoint after 600 s"
+        time.sleep(0.02)
+    time.sleep(0.3)
+    import os
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (out / "complete.json").exists(), "the run completed before it was killed"
+
+
+def dump_frames(path):
+    """{step: (header lines but the box bounds, atom rows)} of a text dump, every frame once."""
+    opener = gzip.open if str(path).endswith(".gz") else open
+    with opener(path, "rt") as f:
+        lines = f.read().splitlines()
+    frames, i = {}, 0
+    while i < len(lines):
+        assert lines[i].startswith("ITEM: TIMESTEP"), lines[i]
+        step, n = int(lines[i + 1]), int(lines[i + 3])
+        assert step not in frames, f"frame {step} twice in {path}"
+        head = [lines[i + 2], lines[i + 4], lines[i + 8]]
+        frames[step] = (head, lines[i + 9:i + 9 + n])
+        i += 9 + n
+    return frames
+
+
+def compare(straight, resumed):
+    a = dump_frames(straight / "dump.lammpstrj.gz")
+    b = dump_frames(resumed / "dump.lammpstrj.gz")
+    assert sorted(a) == sorted(b), "the resumed dump has other frames"
+    for step in a:
+        assert a[step][0] == b[step][0], f"dump frame {step}: other header"
+        va = np.array([r.split() for r in a[step][1]], float)
+        vb = np.array([r.split() for r in b[step][1]], float)
+        # at most a flip of the 7th (last written) digit: relative to the largest value of
+        # the column, 1.2e-7 measured (syy), 2.9e-8 for vx; positions, temperatures, links
+        # equal
+        scale = np.abs(va).max(axis=0)
+        assert np.all(np.abs(va - vb) <= DUMP_RTOL * scale), f"dump frame {step} differs"
+    ea = np.loadtxt(straight / "energy.txt")
+    eb = np.loadtxt(resumed / "energy.txt")
+    assert ea.shape == eb.shape
+    assert np.array_equal(ea[:, 0], eb[:, 0])
+    # the energies against the total (the potential energy falls to 1e-4 J late in the run,
+    # where its round-off is 4e-15 J); the broken-link count equal
+    scale = np.abs(ea[0, 6])
+    assert np.max(np.abs(eb[:, 2:7] - ea[:, 2:7])) <= ENERGY_RTOL * scale
+    assert np.array_equal(ea[:, 7], eb[:, 7])
+    assert (straight / "fs_grains.txt").read_text() == (resumed / "fs_grains.txt").read_text()
+    ba = dump_frames(straight / "breaks.dump")
+    bb = dump_frames(resumed / "breaks.dump")
+    assert ba == bb, "the broken links differ"
+    assert sum(len(rows) for _, rows in ba.values()) > 100, "too few broken links to compare"
+
+
+@pytest.mark.parametrize("np_", [1, 2])
+def test_killed_run_resumed_equals_straight_run(repo_root, dm2_env, lmp, spec, np_):
+    straight = spec["work"] / f"straight{np_}"
+    killed = spec["work"] / f"killed{np_}"
+    run(repo_root, dm2_env, command(lmp, dm2_env, spec, straight, np_))
+    assert json.loads((straight / "complete.json").read_text()) == \
+        {"complete": True, "last_step": 10000, "resumed": 0}
+    assert not list(straight.glob("checkpoint.*")), "checkpoints left after the run"
+
+    run_killed(repo_root, dm2_env, command(lmp, dm2_env, spec, killed, np_), killed,
+               KILL_AFTER)
+    # without resume or overwrite the deck refuses the folder and leaves it as it is
+    before = sorted(p.name for p in killed.iterdir())
+    proc = run(repo_root, dm2_env, command(lmp, dm2_env, spec, killed, np_), ok=False)
+    assert proc.returncode != 0
+    assert "holds an incomplete run: -var resume yes continues it" in proc.stdout
+    assert sorted(p.name for p in killed.iterdir()) == before
+
+    proc = run(repo_root, dm2_env,
+               command(lmp, dm2_env, spec, killed, np_, ["-var", "resume", "yes"]))
+    assert f"from its checkpoint at step {KILL_AFTER}" in proc.stdout + proc.stderr
+    assert json.loads((killed / "complete.json").read_text()) == \
+        {"complete": True, "last_step": 10000, "resumed": 1}
+    assert sorted(p.name for p in killed.iterdir() if not p.name.startswith(".")) == \
+        sorted(p.name for p in straight.iterdir() if not p.name.startswith("."))
+    compare(straight, killed)
+    # the momentum balance of the resumed part (from the checkpoint to the end) closes
+    log = (killed / "log.lammps").read_text()
+    p0, p1, impulse = (float(x) for x in
+                       [l for l in log.splitlines() if l.startswith("MOMENTUM")][-1].split()[1:4])
+    assert abs((p1 - p0) - impulse) < 1e-9 * abs(p0), (p0, p1, impulse)
+
+
+def test_run_folder_guard(repo_root, dm2_env, lmp, spec):
+    out = spec["work"] / "guard"
+    short = ["-var", "tend", "2e-9"]
+    run(repo_root, dm2_env, command(lmp, dm2_env, spec, out, extra=short))
+    first = (out / "run.json").read_text()
+    # a complete run is not overwritten, nor resumed
+    proc = run(repo_root, dm2_env, command(lmp, dm2_env, spec, out, extra=short), ok=False)
+    assert proc.returncode != 0
+    assert "holds a complete run: -var overwrite yes replaces it" in proc.stdout
+    assert (out / "run.json").read_text() == first
+    proc = run(repo_root, dm2_env,
+               command(lmp, dm2_env, spec, out, extra=short + ["-var", "resume", "yes"]),
+               ok=False)
+    assert "holds a complete run: nothing to resume" in proc.stdout
+    proc = run(repo_root, dm2_env, command(lmp, dm2_env, spec, out, extra=short + [
+        "-var", "resume", "yes", "-var", "overwrite", "yes"]), ok=False)
+    assert "resume yes and overwrite yes exclude each other" in proc.stdout
+    # overwrite yes replaces it: another dt is in run.json, the old outputs are gone
+    run(repo_root, dm2_env, command(lmp, dm2_env, spec, out, extra=short + [
+        "-var", "overwrite", "yes", "-var", "dt", "5e-12"]))
+    assert json.loads((out / "run.json").read_text())["dt"] == 5e-12
+    assert json.loads((out / "complete.json").read_text())["last_step"] == 400
+    # an empty folder has nothing to resume
+    proc = run(repo_root, dm2_env, command(lmp, dm2_env, spec, spec["work"] / "empty", extra=[
+        "-var", "resume", "yes"]), ok=False)
+    assert "holds no run to resume (no run.json)" in proc.stdout
+
+
+def test_resume_with_other_parameters_is_refused(repo_root, dm2_env, lmp, spec):
+    out = spec["work"] / "other"
+    run_killed(repo_root, dm2_env, command(lmp, dm2_env, spec, out), out, 2000)
+    proc = run(repo_root, dm2_env, command(lmp, dm2_env, spec, out, extra=[
+        "-var", "resume", "yes", "-var", "v", "90"]), ok=False)
+    assert proc.returncode != 0
+    assert "the parameters of this deck differ from those of the run" in proc.stdout
+    assert not (out / "complete.json").exists()
+    # with its own parameters it resumes
+    run(repo_root, dm2_env, command(lmp, dm2_env, spec, out, extra=["-var", "resume", "yes"]))
+    assert json.loads((out / "complete.json").read_text())["resumed"] == 1
+
+
+def test_incomplete_run_without_checkpoint(repo_root, dm2_env, lmp, spec):
+    out = spec["work"] / "nockpt"
+    run_killed_at_start = command(lmp, dm2_env, spec, out, extra=["-var", "checkpoint_ns", "0"])
+    proc = subprocess.Popen(run_killed_at_start, cwd=repo_root / "inputs", env=dm2_env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    t0 = time.time()
+    while not (out / "energy.txt").is_file() or len((out / "energy.txt").read_text()) < 2000:
+        assert proc.poll() is None and time.time() - t0 < 600
+        time.sleep(0.02)
+    import os
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    proc = run(repo_root, dm2_env, command(lmp, dm2_env, spec, out, extra=[
+        "-var", "resume", "yes", "-var", "checkpoint_ns", "0"]), ok=False)
+    assert "holds an incomplete run without a checkpoint: it cannot be resumed" in proc.stdout
+    proc = run(repo_root, dm2_env, command(lmp, dm2_env, spec, out, extra=[
+        "-var", "checkpoint_ns", "0"]), ok=False)
+    assert "holds an incomplete run without a checkpoint: -var overwrite yes" in proc.stdout
