@@ -10,6 +10,7 @@
 #include "error.h"
 #include "force.h"
 #include "memory.h"
+#include "modify.h"
 #include "pair_dm2.h"
 #include "update.h"
 
@@ -43,6 +44,13 @@ void ComputeDM2BreakLocal::init()
   pair = dynamic_cast<PairDM2 *>(force->pair_match("dm2", 1, 0));
   if (!pair) error->all(FLERR, "Compute dm2/break/local requires pair style dm2");
   pair->record_events(1);
+  // the events are handed out once, to the first compute that reads them: a second compute
+  // would see none of them
+  const auto all = modify->get_compute_by_style("^dm2/break/local$");
+  if (all.size() > 1)
+    error->all(FLERR, "Compute dm2/break/local: {} computes dm2/break/local are defined (IDs {} "
+                      "and {}): each broken link is reported once, to one of them; define one",
+               all.size(), all[0]->id, all[1]->id);
 }
 
 /* ---------------------------------------------------------------------- */

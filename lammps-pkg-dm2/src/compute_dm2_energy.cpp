@@ -10,6 +10,7 @@
 
 #include "atom.h"
 #include "domain.h"
+#include "dm2_args.h"
 #include "error.h"
 #include "fix_dm2_heat.h"
 #include "force.h"
@@ -24,14 +25,17 @@ using namespace LAMMPS_NS;
 ComputeDM2Energy::ComputeDM2Energy(LAMMPS *lmp, int narg, char **arg) :
     Compute(lmp, narg, arg), pair(nullptr), heat(nullptr)
 {
-  if (strcmp(arg[1], "all") != 0) error->all(FLERR, "Compute dm2/energy must use group all");
+  if (strcmp(arg[1], "all") != 0)
+    error->all(FLERR, "Compute dm2/energy must use group all, got group {}", arg[1]);
   // moment of inertia factor: discs (fix nve/sphere disc) in 2D, spheres in 3D
   inertia = domain->dimension == 2 ? 0.5 : 0.4;
+  DM2Args::Once once;
   int iarg = 3;
   while (iarg < narg) {
     if (strcmp(arg[iarg], "inertia") == 0) {
+      once.check(FLERR, lmp, "Compute dm2/energy", arg[iarg]);
       if (iarg + 2 > narg) utils::missing_cmd_args(FLERR, "compute dm2/energy inertia", error);
-      inertia = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      inertia = DM2Args::number(FLERR, lmp, "Compute dm2/energy", "inertia", arg[iarg + 1]);
       if (inertia != 0.4 && inertia != 0.5)
         error->all(FLERR, "Compute dm2/energy inertia must be 0.5 (disc) or 0.4 (sphere), got {}",
                    arg[iarg + 1]);

@@ -22,6 +22,7 @@
 #include "atom.h"
 #include "comm.h"
 #include "domain.h"
+#include "dm2_args.h"
 #include "error.h"
 #include "fix_neigh_history.h"
 #include "force.h"
@@ -43,9 +44,11 @@ ComputeDM2StrainAtom::ComputeDM2StrainAtom(LAMMPS *lmp, int narg, char **arg) :
 {
   dim3 = domain->dimension == 3;
   fabric = 0;
+  DM2Args::Once once;
   int iarg = 3;
   while (iarg < narg) {
     if (strcmp(arg[iarg], "fabric") == 0) {
+      once.check(FLERR, lmp, "Compute dm2/strain/atom", arg[iarg]);
       if (iarg + 2 > narg) utils::missing_cmd_args(FLERR, "compute dm2/strain/atom fabric", error);
       fabric = utils::logical(FLERR, arg[iarg + 1], false, lmp);
       iarg += 2;

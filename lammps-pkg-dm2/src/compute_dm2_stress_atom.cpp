@@ -11,6 +11,7 @@
 
 #include "atom.h"
 #include "domain.h"
+#include "dm2_args.h"
 #include "error.h"
 #include "force.h"
 #include "memory.h"
@@ -32,9 +33,11 @@ ComputeDM2StressAtom::ComputeDM2StressAtom(LAMMPS *lmp, int narg, char **arg) :
   // packing area (2 sqrt(3) / pi) d, for which the orientation average of Eq. (1) over a
   // dense hexagonal packing equals its virial stress
   scale = 1.0;
+  DM2Args::Once once;
   int iarg = 3;
   while (iarg < narg) {
     if (strcmp(arg[iarg], "area") == 0) {
+      once.check(FLERR, lmp, "Compute dm2/stress/atom", arg[iarg]);
       if (iarg + 2 > narg) utils::missing_cmd_args(FLERR, "compute dm2/stress/atom area", error);
       if (strcmp(arg[iarg + 1], "paper") == 0) {
         scale = 1.0;

@@ -31,6 +31,7 @@ const char *Coeffs::setup()
   if (!(alpha > 0.0)) return "alpha must be > 0";
   if (!(m > 0.0)) return "m must be > 0";
   if (!(n > m)) return "n must be > m";
+  if (n > 100.0) return "n must satisfy m < n <= 100";
   if (!(r0 > 0.0)) return "r0 must be > 0";
   if (!(rmin > 0.0) || rmin > r0) return "rmin must satisfy 0 < rmin <= r0";
   if (rmax < r0) return "rmax must be >= r0";
@@ -48,8 +49,13 @@ const char *Coeffs::setup()
   m1n2 = (m == 1.0 && n == 2.0);
   central_only = (kt == 0.0 && ct == 0.0 && mu == 0.0);
   xpeak = std::pow((n + 1.0) / (m + 1.0), 1.0 / (n - m));
+  if (!std::isfinite(fpre) || !std::isfinite(kn) || !std::isfinite(epre) || !(kn > 0.0))
+    return "the stiffness U''(r0) = alpha m n / r0^2 is not a finite positive number: alpha, "
+           "m, n or r0 is out of range";
   if (rs < 0.0) rs = rmax;
-  if (!(rs > r0)) return "rs must be > r0";
+  // rs = r0 only with rmax = r0: the link breaks at any tension, there is no plateau
+  if (!(rs > r0) && !(rs == r0 && rmax == r0))
+    return "rs must satisfy r0 < rs <= rmax (rs = r0 only when rmax = r0)";
   if (rs > xpeak * r0)
     return "rs must not lie beyond the largest tensile force, r0 ((n+1)/(m+1))^(1/(n-m))";
   fys = -central_force(*this, rs);

@@ -25,7 +25,10 @@
 #include "memory.h"
 #include "neigh_list.h"
 #include "neighbor.h"
+#include "dm2_args.h"
 #include "fix_dm2_history.h"
+#include "group.h"
+#include "modify.h"
 #include "pair_dm2.h"
 #include "update.h"
 
@@ -37,24 +40,35 @@ using namespace LAMMPS_NS;
 using namespace FixConst;
 using MathConst::MY_PI4;
 
+static constexpr double CV_SI_LO = 50.0, CV_SI_HI = 20000.0;
+
 /* ---------------------------------------------------------------------- */
 
 FixDM2Heat::FixDM2Heat(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), pair(nullptr)
 {
   if (narg < 5) utils::missing_cmd_args(FLERR, "fix dm2/heat", error);
-  cv = utils::numeric(FLERR, arg[3], false, lmp);
-  lambda = utils::numeric(FLERR, arg[4], false, lmp);
+  cv = DM2Args::number(FLERR, lmp, "Fix dm2/heat", "cv", arg[3]);
+  lambda = DM2Args::number(FLERR, lmp, "Fix dm2/heat", "lambda", arg[4]);
   if (cv <= 0.0) error->all(FLERR, "Fix dm2/heat cv must be > 0, got {}", arg[3]);
+  // in SI units, the specific heats of solids lie between ~100 and ~4000 J/(kg K)
+  if (strcmp(update->unit_style, "si") == 0 && (cv < CV_SI_LO || cv > CV_SI_HI) &&
+      comm->me == 0)
+    error->warning(FLERR, "Fix dm2/heat cv {} J/(kg K) is outside {}-{} J/(kg K), the range of "
+                          "the specific heats of solids (copper 385): is it in the units of "
+                          "units si?", arg[3], CV_SI_LO, CV_SI_HI);
   if (lambda < 0.0) error->all(FLERR, "Fix dm2/heat lambda must be >= 0, got {}", arg[4]);
 
   tref = 300.0;
   conduction = 1;
+  DM2Args::Once once;
   int iarg = 5;
   while (iarg < narg) {
+    if (strcmp(arg[iarg], "tref") == 0 || strcmp(arg[iarg], "conduction") == 0)
+      once.check(FLERR, lmp, "Fix dm2/heat", arg[iarg]);
     if (strcmp(arg[iarg], "tref") == 0) {
       if (iarg + 2 > narg) utils::missing_cmd_args(FLERR, "fix dm2/heat tref", error);
-      tref = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      tref = DM2Args::number(FLERR, lmp, "Fix dm2/heat", "tref", arg[iarg + 1]);
       if (tref < 0.0) error->all(FLERR, "Fix dm2/heat tref must be >= 0, got {}", arg[iarg + 1]);
       iarg += 2;
     } else if (strcmp(arg[iarg], "conduction") == 0) {
@@ -89,6 +103,15 @@ int FixDM2Heat::setmask()
 
 void FixDM2Heat::init()
 {
+  // one fix heats the elements: a second would add every step's dissipation again
+  const auto heats = modify->get_fix_by_style("^dm2/heat$");
+  if (heats.size() > 1)
+    error->all(FLERR, "Fix dm2/heat: {} fixes dm2/heat are defined (IDs {} and {}): one fix "
+                      "dm2/heat may be defined, a second would heat the elements twice",
+               heats.size(), heats[0]->id, heats[1]->id);
+  if (!(update->dt > 0.0) || !std::isfinite(update->dt))
+    error->all(FLERR, "Fix dm2/heat: the time step must be a finite number > 0, got {}",
+               update->dt);
   if (!atom->temperature_flag)
     error->all(FLERR, "Fix dm2/heat needs a per-atom temperature: use "
                       "fix property/atom temperature ghost yes (and set its initial value)");
@@ -96,6 +119,17 @@ void FixDM2Heat::init()
     error->all(FLERR, "Fix dm2/heat requires atom attributes rmass and radius (atom_style sphere)");
   pair = dynamic_cast<PairDM2 *>(force->pair_match("dm2", 1, 0));
   if (!pair) error->all(FLERR, "Fix dm2/heat requires pair style dm2");
+  {
+    // the heat capacity cv M of the lightest element of the group: a normal number > 0
+    double mlo = 1.0e300, mall;
+    for (int i = 0; i < atom->nlocal; i++)
+      if (atom->mask[i] & groupbit) mlo = MIN(mlo, atom->rmass[i]);
+    MPI_Allreduce(&mlo, &mall, 1, MPI_DOUBLE, MPI_MIN, world);
+    if (mall < 1.0e300 && !(std::isnormal(cv * mall) && cv * mall > 0.0))
+      error->all(FLERR, "Fix dm2/heat: the heat capacity cv M = {} x {} of the lightest element "
+                        "is not a normal number > 0: cv must be > 0 and of the order of the "
+                        "material's (copper 385 J/(kg K))", cv, mall);
+  }
   pair->request_peratom(PairDM2::PERATOM_DISS);
   pair->request_conduction(conduction ? lambda : 0.0, groupbit);
 
@@ -156,6 +190,22 @@ void FixDM2Heat::setup_pre_force(int vflag)
 // the first half kick; conduction starts with the first step
 void FixDM2Heat::setup(int)
 {
+  // a temperature never set is 0 K everywhere: warn (the run may mean it, it rarely does)
+  {
+    int nonzero = 0, any = 0, all[2];
+    for (int i = 0; i < atom->nlocal; i++)
+      if (atom->mask[i] & groupbit) {
+        any = 1;
+        if (atom->temperature[i] != 0.0) nonzero = 1;
+      }
+    const int mine[2] = {nonzero, any};
+    MPI_Allreduce(mine, all, 2, MPI_INT, MPI_MAX, world);
+    if (all[1] && !all[0] && comm->me == 0)
+      error->warning(FLERR, "Fix dm2/heat {}: every temperature of group {} is 0: the run starts "
+                            "at 0 K (tref {}); set the initial temperature, e.g. set group {} "
+                            "temperature {}", id, group->names[igroup], tref,
+                     group->names[igroup], tref);
+  }
   update_temperature(0);
 }
 

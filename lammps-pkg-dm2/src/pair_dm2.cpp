@@ -11,7 +11,10 @@
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
+#include "dm2_args.h"
 #include "fix_dummy.h"
+#include "fix_nve_sphere.h"
+#include "group.h"
 #include "fix_dm2_history.h"
 #include "force.h"
 #include "memory.h"
@@ -21,8 +24,10 @@
 #include "math_const.h"
 #include "update.h"
 
+#include <cfloat>
 #include <cmath>
 #include <cstring>
+#include <string>
 
 using namespace LAMMPS_NS;
 using namespace DM2;
@@ -31,6 +36,8 @@ using MathConst::MY_PI4;
 static constexpr double SAFE_DT_FRACTION = 0.25;
 static constexpr int NPVECTOR = 4;
 static constexpr double BIG = 1.0e300;
+// r0 of a type pair within this range of the contact distance R_i + R_j of its elements
+static constexpr double R0_CONTACT_LO = 0.8, R0_CONTACT_HI = 1.25;
 
 /* ---------------------------------------------------------------------- */
 
@@ -69,6 +76,11 @@ PairDM2::PairDM2(LAMMPS *lmp) : Pair(lmp)
   peratom_flag = reverse_peratom = 0;
   ediss_cum = nbreak_cum = nlink_cum = 0.0;
   record_events_flag = 0;
+  comp_worst = comp_q = 0.0;
+  comp_set = 0;
+  comp_step = -1;
+  comp_warned = comp_active = 0;
+  dt_mmin = 0.0;
 
   // placeholder so that the history fix keeps its place in the fix list. The ID is
   // fixed (not numbered by pair instance): a restart read in another process must find
@@ -190,6 +202,7 @@ void PairDM2::compute(int eflag, int vflag)
   // the links now are counted on the steps energy is tallied, the steps compute pair
   // reads pvector on (the cumulative values are kept up to date every step)
   if (evflag) pvector[3] = nlinks_now;
+  check_step();
 }
 
 /* ----------------------------------------------------------------------
@@ -445,6 +458,7 @@ double PairDM2::eval(int dostress)
         if ((r > fc.rmin) & (r <= rhi) & (hist[S_DPL] == 0.0)) {
           const double rinv = r * rsqinv;
           const double q = fc.r0 * rinv;
+          if (q > fc.qwarn) note_compression(q, index(itype, jtype, gb));
           const double fcen = fc.fpre * q * q * (q - 1.0);
           // a temperature-dependent yield force (tmelt > 0): below it or the general law
           // (compression or tension is as likely: tested without a branch)
@@ -552,6 +566,7 @@ double PairDM2::eval(int dostress)
           tz += vtz * dt;
           const double lim = fc.gammay * r;
           const double q = fc.r0 * rinv;
+          if (q > fc.qwarn) note_compression(q, index(itype, jtype, gb));
           const double fcen = fc.fpre * q * q * (q - 1.0);
           const double t2 = dot3<D2>(tx, ty, tz, tx, ty, tz);
           // (compression or tension is as likely: tested without a branch)
@@ -672,6 +687,7 @@ void PairDM2::build_fast_table()
     f.fpre = c.fpre;
     f.cn = c.cn;
     f.alpha = c.alpha;
+    f.qwarn = k < qwarn_table.size() ? qwarn_table[k] : INFINITY;
   }
 }
 
@@ -699,6 +715,11 @@ int PairDM2::pair_general(int i, int j, int gb, const Coeffs &c, double rsq, dou
   s.del[1] = dy;
   s.del[2] = dz;
   s.r = sqrt(rsq);
+  {
+    const int k = (int) (&c - coeff_table.data());
+    if (k < (int) qwarn_table.size() && c.r0 > qwarn_table[k] * s.r)
+      note_compression(c.r0 / s.r, k);
+  }
   s.radi = atom->radius[i];
   s.radj = atom->radius[j];
   for (int k = 0; k < 3; ++k) {
@@ -788,17 +809,21 @@ int PairDM2::pair_general(int i, int j, int gb, const Coeffs &c, double rsq, dou
 void PairDM2::settings(int narg, char **arg)
 {
   if (narg < 1) utils::missing_cmd_args(FLERR, "pair_style dm2", error);
-  cut_global = utils::numeric(FLERR, arg[0], false, lmp);
+  cut_global = DM2Args::number(FLERR, lmp, "Pair style dm2", "cutoff", arg[0]);
   fastpath = 1;
   damp_full = 0;
   if (cut_global <= 0.0)
     error->all(FLERR, "Pair style dm2 cutoff must be > 0, got {}", arg[0]);
 
+  DM2Args::Once once;
   int iarg = 1;
   while (iarg < narg) {
+    if (strcmp(arg[iarg], "link/init") == 0 || strcmp(arg[iarg], "fastpath") == 0 ||
+        strcmp(arg[iarg], "contact/damping") == 0)
+      once.check(FLERR, lmp, "Pair style dm2", arg[iarg]);
     if (strcmp(arg[iarg], "link/init") == 0) {
       if (iarg + 2 > narg) utils::missing_cmd_args(FLERR, "pair_style dm2 link/init", error);
-      rlink = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      rlink = DM2Args::number(FLERR, lmp, "Pair style dm2", "link/init", arg[iarg + 1]);
       if (rlink <= 0.0)
         error->all(FLERR, "Pair style dm2 link/init distance must be > 0, got {}", arg[iarg + 1]);
       if (rlink > cut_global)
@@ -854,25 +879,31 @@ void PairDM2::coeff(int narg, char **arg)
   utils::bounds(FLERR, arg[0], 1, atom->ntypes, ilo, ihi, error);
   utils::bounds(FLERR, arg[1], 1, atom->ntypes, jlo, jhi, error);
 
+  // the positional coefficients: finite numbers (their ranges are checked by Coeffs::setup)
+  static const char *const names[7] = {"alpha", "m", "n", "r0", "rmin", "rmax", "cn"};
+  double pos[7];
+  for (int k = 0; k < 7; ++k)
+    pos[k] = DM2Args::number(FLERR, lmp, "Pair_coeff dm2", names[k], arg[2 + k]);
   Coeffs c;
-  c.alpha = utils::numeric(FLERR, arg[2], false, lmp);
-  c.m = utils::numeric(FLERR, arg[3], false, lmp);
-  c.n = utils::numeric(FLERR, arg[4], false, lmp);
-  c.r0 = utils::numeric(FLERR, arg[5], false, lmp);
-  c.rmin = utils::numeric(FLERR, arg[6], false, lmp);
-  c.rmax = utils::numeric(FLERR, arg[7], false, lmp);
-  c.cn = utils::numeric(FLERR, arg[8], false, lmp);
+  c.alpha = pos[0];
+  c.m = pos[1];
+  c.n = pos[2];
+  c.r0 = pos[3];
+  c.rmin = pos[4];
+  c.rmax = pos[5];
+  c.cn = pos[6];
 
   // grain-boundary values: < 0 means "same as the interior"
   double gb_alpha = -1.0, gb_rmax = -1.0, gb_rs = -1.0, gb_kt = -1.0;
   double gb_gammay = -1.0, gb_gammares = -1.0;
   int gb_given = 0;
 
+  DM2Args::Once once;
   int iarg = 9;
   while (iarg < narg) {
     const std::string key = arg[iarg];
     if (iarg + 2 > narg) utils::missing_cmd_args(FLERR, "pair_coeff dm2 " + key, error);
-    const double val = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+    const double val = DM2Args::number(FLERR, lmp, "Pair_coeff dm2", key, arg[iarg + 1]);
     if (val < 0.0)
       error->all(FLERR, "Pair_coeff dm2 {} must be >= 0, got {}", key, arg[iarg + 1]);
     if (key == "ct") c.ct = val;
@@ -897,8 +928,17 @@ void PairDM2::coeff(int narg, char **arg)
       error->all(FLERR, "Unknown pair_coeff dm2 keyword {}: allowed are ct kt gammay gammares "
                         "mu rs tmelt and gb/alpha gb/rmax gb/rs gb/kt gb/gammay gb/gammares",
                  key);
+    once.check(FLERR, lmp, "Pair_coeff dm2", key);
     iarg += 2;
   }
+  // a plateau that begins beyond the distance at which the link breaks is never reached
+  if (c.rs >= 0.0 && c.rs > c.rmax)
+    error->all(FLERR, "Pair_coeff dm2 {} {}: rs {} exceeds rmax {}: rs must satisfy r0 < rs <= "
+                      "rmax", arg[0], arg[1], c.rs, c.rmax);
+  if (gb_rs >= 0.0 && gb_rs > (gb_rmax >= 0.0 ? gb_rmax : c.rmax))
+    error->all(FLERR, "Pair_coeff dm2 {} {}: gb/rs {} exceeds the grain-boundary rmax {}: gb/rs "
+                      "must satisfy r0 < gb/rs <= gb/rmax", arg[0], arg[1], gb_rs,
+               gb_rmax >= 0.0 ? gb_rmax : c.rmax);
 
   Coeffs g = c;
   if (gb_alpha >= 0.0) g.alpha = gb_alpha;
@@ -938,6 +978,8 @@ void PairDM2::coeff(int narg, char **arg)
 
 void PairDM2::init_style()
 {
+  check_inputs();
+
   // fix enforce2d on group all keeps a 2D system in its plane (check_planar)
   enforce2d_all = 0;
   for (const auto &fix : modify->get_fix_by_style("^enforce2d"))
@@ -1014,6 +1056,13 @@ void PairDM2::check_timestep()
   for (int i = 0; i < atom->nlocal; i++) mlocal = MIN(mlocal, atom->rmass[i]);
   double mmin;
   MPI_Allreduce(&mlocal, &mmin, 1, MPI_DOUBLE, MPI_MIN, world);
+  // the compression check of the run (check_compression): off until set up below
+  qwarn_table.assign(coeff_table.size(), INFINITY);
+  xcrit_table.assign(coeff_table.size(), 0.0);
+  comp_worst = comp_q = 0.0;
+  comp_step = -1;
+  comp_warned = comp_active = 0;
+  dt_mmin = mmin;
   if (mmin >= BIG || mmin <= 0.0) return;
 
   double kmax = 0.0, cmax = 0.0;
@@ -1036,6 +1085,252 @@ void PairDM2::check_timestep()
   if (update->dt > SAFE_DT_FRACTION * dt_crit && comm->me == 0)
     error->warning(FLERR, "Pair dm2: time step {:.4g} exceeds {} of the stable bound {:.4g}",
                    update->dt, SAFE_DT_FRACTION, dt_crit);
+
+  // a compressed pair is stiffer: U''(r) grows as r falls below r0. The time step exceeds
+  // the safe fraction of the elastic bound 2/sqrt(2 z U''(r)/M) where U''(r) > kcrit; the
+  // distance r_crit where U''(r_crit) = kcrit is found once per coefficient set, and the
+  // loops note pairs closer than it (r0/r > r0/r_crit = qwarn)
+  const double kcrit = mmin * (2.0 * SAFE_DT_FRACTION / update->dt) *
+      (2.0 * SAFE_DT_FRACTION / update->dt) / (2.0 * z);
+  for (size_t k = 0; k < coeff_table.size(); ++k) {
+    const Coeffs &c = coeff_table[k];
+    // a set already stiff enough at r0 for a warning above (or none) is not checked again
+    if (c.alpha <= 0.0 || MAX(c.kn, 2.5 * c.kt) >= kcrit) continue;
+    // U''(x r0) / U''(r0) = ((n+1) x^-(n+2) - (m+1) x^-(m+2)) / (n - m), decreasing in x
+    const double target = kcrit / c.kn * (c.n - c.m);
+    double lo = 0.0, hi = 1.0;
+    for (int it = 0; it < 200 && hi - lo > 1.0e-12; ++it) {
+      const double x = 0.5 * (lo + hi);
+      const double g = (c.n + 1.0) * std::pow(x, -(c.n + 2.0)) -
+          (c.m + 1.0) * std::pow(x, -(c.m + 2.0));
+      if (g > target) lo = x; else hi = x;
+    }
+    xcrit_table[k] = hi;
+    qwarn_table[k] = 1.0 / hi;
+    comp_active = 1;
+  }
+}
+
+/* ----------------------------------------------------------------------
+   U''(r) of a coefficient set: the stiffness of the central potential at r
+------------------------------------------------------------------------- */
+
+static double stiffness(const Coeffs &c, double r)
+{
+  const double x = r / c.r0;
+  return c.kn / (c.n - c.m) *
+      ((c.n + 1.0) * std::pow(x, -(c.n + 2.0)) - (c.m + 1.0) * std::pow(x, -(c.m + 2.0)));
+}
+
+bigint PairDM2::update_step() const
+{
+  return update->ntimestep;
+}
+
+/* ----------------------------------------------------------------------
+   the compression check: on reneighbouring steps and the last step of a run the largest
+   compression beyond r_crit noted by the loops (all ranks) is warned once per run
+------------------------------------------------------------------------- */
+
+void PairDM2::check_compression()
+{
+  struct {
+    double value;
+    int rank;
+  } mine{comp_worst, comm->me}, worst{0.0, 0};
+  MPI_Allreduce(&mine, &worst, 1, MPI_DOUBLE_INT, MPI_MAXLOC, world);
+  if (worst.value <= 1.0) return;
+  double info[3] = {comp_q, (double) comp_set, (double) comp_step};
+  MPI_Bcast(info, 3, MPI_DOUBLE, worst.rank, world);
+  comp_warned = 1;
+  comp_active = 0;
+  for (auto &q : qwarn_table) q = INFINITY;
+  for (auto &f : fast_table) f.qwarn = INFINITY;
+  if (comm->me != 0) return;
+  const Coeffs &c = coeff_table[(int) info[1]];
+  const double r = c.r0 / info[0];
+  const double z = (domain->dimension == 2) ? 6.0 : 12.0;
+  const double kloc = MAX(stiffness(c, r), 2.5 * c.kt);
+  const double bound = 2.0 / sqrt(2.0 * z * kloc / dt_mmin);
+  const double bound0 = 2.0 / sqrt(2.0 * z * MAX(c.kn, 2.5 * c.kt) / dt_mmin);
+  error->warning(FLERR,
+                 "Pair dm2: at step {} a pair was compressed to r/r0 = {:.4g} (below r_crit/r0 "
+                 "= {:.4g}), where the time step {:.4g} exceeds {} of the stable bound {:.4g} "
+                 "of the local stiffness U''(r) (the bound at r0 is {:.4g}): the integration "
+                 "gains energy there; reduce the time step (warned once per run)",
+                 (bigint) info[2], r / c.r0, xcrit_table[(int) info[1]], update->dt,
+                 SAFE_DT_FRACTION, bound, bound0);
+}
+
+/* ----------------------------------------------------------------------
+   the checks of every step, after the pair loop
+------------------------------------------------------------------------- */
+
+void PairDM2::check_step()
+{
+  check_finite();
+  if (comp_active && !comp_warned &&
+      (neighbor->ago == 0 || update->ntimestep >= update->laststep))
+    check_compression();
+}
+
+/* ----------------------------------------------------------------------
+   positions, velocities and forces of the owned elements are finite: one pass over
+   the three contiguous arrays (vectorized: a bit-and of comparisons, no branch);
+   only when it fails the elements are looked for and named (report_nonfinite)
+------------------------------------------------------------------------- */
+
+void PairDM2::check_finite()
+{
+  const int n3 = 3 * atom->nlocal;
+  if (n3 == 0) return;
+  const double *x = atom->x[0], *v = atom->v[0], *f = atom->f[0];
+  int ok = 1;
+  for (int k = 0; k < n3; ++k)
+    ok &= (std::fabs(x[k]) <= DBL_MAX) & (std::fabs(v[k]) <= DBL_MAX) &
+        (std::fabs(f[k]) <= DBL_MAX);
+  if (!ok) report_nonfinite();
+}
+
+void PairDM2::report_nonfinite()
+{
+  const int nlocal = atom->nlocal;
+  double **x = atom->x, **v = atom->v, **f = atom->f;
+  auto finite3 = [](const double *a) {
+    return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]);
+  };
+  std::string ids, what;
+  int nbad = 0;
+  bool bx = false, bv = false, bf = false;
+  for (int i = 0; i < nlocal; i++) {
+    const bool fx = finite3(x[i]), fv = finite3(v[i]), ff = finite3(f[i]);
+    if (fx && fv && ff) continue;
+    bx |= !fx;
+    bv |= !fv;
+    bf |= !ff;
+    if (nbad < 10) ids += fmt::format(" {}", atom->tag[i]);
+    nbad++;
+  }
+  if (nbad > 10) ids += fmt::format(" ... ({} in all on this rank)", nbad);
+  if (bx) what += " position";
+  if (bv) what += " velocity";
+  if (bf) what += " force";
+  // the likely causes: elements at the same point (r = 0), an element without mass
+  std::string cause;
+  const int *ilist = list ? list->ilist : nullptr;
+  for (int ii = 0; ilist && ii < list->inum && cause.size() < 200; ii++) {
+    const int i = ilist[ii];
+    for (int jj = 0; jj < list->numneigh[i]; jj++) {
+      const int j = list->firstneigh[i][jj] & NEIGHMASK;
+      const double dx = x[j][0] - x[i][0], dy = x[j][1] - x[i][1], dz = x[j][2] - x[i][2];
+      if (dx * dx + dy * dy + dz * dz == 0.0)
+        cause += fmt::format(" elements {} and {} are at the same point (r = 0);", atom->tag[i],
+                             atom->tag[j]);
+    }
+  }
+  for (int i = 0; i < nlocal && cause.size() < 400; i++)
+    if (!(atom->rmass[i] > 0.0) || !std::isfinite(atom->rmass[i]))
+      cause += fmt::format(" element {} has mass {};", atom->tag[i], atom->rmass[i]);
+  error->one(FLERR,
+             "Pair dm2: non-finite{} of element(s){} at step {}:{} the run is stopped (two "
+             "elements at the same point, a zero mass or an unstable time step make forces, "
+             "velocities and positions infinite or NaN)",
+             what, ids, update->ntimestep, cause.empty() ? "" : cause);
+}
+
+/* ----------------------------------------------------------------------
+   input checks of init_style: what the commands cannot check one by one
+------------------------------------------------------------------------- */
+
+namespace {
+// the moment-of-inertia factor of a fix nve/sphere: 0.5 with the disc option, 0.4 without
+struct NVESphereInertia : public FixNVESphere {
+  static double of(FixNVESphere *fix) { return fix->*(&NVESphereInertia::inertia); }
+};
+}    // namespace
+
+void PairDM2::check_inputs()
+{
+  // the time step
+  if (!(update->dt > 0.0) || !std::isfinite(update->dt))
+    error->all(FLERR, "Pair style dm2: the time step must be a finite number > 0, got {} "
+                      "(timestep command)", update->dt);
+
+  // every element has a finite mass > 0
+  if (atom->rmass_flag) {
+    tagint bad = MAXTAGINT, badall;
+    for (int i = 0; i < atom->nlocal; i++)
+      if (!(atom->rmass[i] > 0.0) || !std::isfinite(atom->rmass[i]))
+        bad = MIN(bad, atom->tag[i]);
+    MPI_Allreduce(&bad, &badall, 1, MPI_LMP_TAGINT, MPI_MIN, world);
+    if (badall != MAXTAGINT)
+      error->all(FLERR, "Pair style dm2: element {} has a mass that is not a finite number > 0 "
+                        "(at step {}): every element needs a mass > 0 (set ... mass, or "
+                        "density with a diameter > 0)", badall, update->ntimestep);
+  }
+
+  // 2D: the elements are discs, integrated by fix nve/sphere disc
+  if (domain->dimension == 2)
+    for (const auto &fix : modify->get_fix_by_style("^nve/sphere")) {
+      auto *nve = dynamic_cast<FixNVESphere *>(fix);
+      if (nve && NVESphereInertia::of(nve) != 0.5)
+        error->all(FLERR, "Pair style dm2 in 2D: fix {} (nve/sphere) integrates the elements "
+                          "as spheres (inertia 0.4 M R^2): add the disc option, fix {} {} "
+                          "nve/sphere disc", fix->id, fix->id, group->names[fix->igroup]);
+    }
+
+  // the neighbour skin: the default of the unit style may be far off the elements' size
+  if (neighbor->skin > 10.0 * cut_global)
+    error->all(FLERR, "Pair style dm2: the neighbor skin {} is {:.3g} times the pair cutoff {} "
+                      "(the default of units {} is too large for these elements?): set it "
+                      "with the neighbor command, e.g. neighbor {:.3g} bin",
+               neighbor->skin, neighbor->skin / cut_global, cut_global, update->unit_style,
+               0.2 * cut_global);
+
+  // link/init links pairs it would break at once beyond rmax
+  const int nt = atom->ntypes;
+  if (linkinit_pending && allocated)
+    for (int i = 1; i <= nt; i++)
+      for (int j = i; j <= nt; j++) {
+        if (!setflag[i][j]) continue;
+        const Coeffs &c = coeff_table[index(i, j, 0)];
+        const Coeffs &g = coeff_table[index(i, j, 1)];
+        if (rlink > c.rmax)
+          error->all(FLERR, "Pair style dm2 link/init {} exceeds rmax {} of pair_coeff {} {}: "
+                            "the pairs it links beyond rmax break at the first step; link/init "
+                            "must be <= rmax", rlink, c.rmax, i, j);
+        if (gb_used && rlink > g.rmax && comm->me == 0)
+          error->warning(FLERR, "Pair style dm2 link/init {} exceeds the grain-boundary rmax {} "
+                                "of pair_coeff {} {}: grain-boundary pairs closer than link/init "
+                                "but beyond gb/rmax are linked and break at the first step",
+                         rlink, g.rmax, i, j);
+      }
+
+  // r0 against the contact distance R_i + R_j of the elements of each type pair
+  if (atom->radius_flag && allocated) {
+    std::vector<double> rlo(nt + 1, BIG), rhi(nt + 1, -BIG), alo(nt + 1), ahi(nt + 1);
+    for (int i = 0; i < atom->nlocal; i++) {
+      const int t = atom->type[i];
+      rlo[t] = MIN(rlo[t], atom->radius[i]);
+      rhi[t] = MAX(rhi[t], atom->radius[i]);
+    }
+    MPI_Allreduce(rlo.data(), alo.data(), nt + 1, MPI_DOUBLE, MPI_MIN, world);
+    MPI_Allreduce(rhi.data(), ahi.data(), nt + 1, MPI_DOUBLE, MPI_MAX, world);
+    for (int i = 1; i <= nt && comm->me == 0; i++)
+      for (int j = i; j <= nt; j++) {
+        if (!setflag[i][j] || alo[i] >= BIG || alo[j] >= BIG) continue;
+        const double dlo = alo[i] + alo[j], dhi = ahi[i] + ahi[j];
+        const double r0 = coeff_table[index(i, j, 0)].r0;
+        if (r0 < R0_CONTACT_LO * dlo || r0 > R0_CONTACT_HI * dhi)
+          error->warning(FLERR, "Pair style dm2: r0 {} of pair_coeff {} {} is not within {}-{} "
+                                "of the contact distance R_i + R_j = {:.4g}{} of the elements "
+                                "of types {} and {}: elements at contact are then far from r0 "
+                                "(links break or push at the first step); set the diameters "
+                                "(set type N diameter) or r0 and rmax to match",
+                         r0, i, j, R0_CONTACT_LO, R0_CONTACT_HI, dlo,
+                         dhi > dlo ? fmt::format(" to {:.4g}", dhi) : std::string(), i, j);
+      }
+  }
 }
 
 /* ----------------------------------------------------------------------

@@ -16,6 +16,7 @@ PairStyle(dm2,PairDM2);
 #include "dm2_law.h"
 #include "pair.h"
 
+#include <cmath>
 #include <vector>
 
 namespace LAMMPS_NS {
@@ -103,6 +104,8 @@ class PairDM2 : public Pair {
     int ok = 0;      // no tangential forces: the paper's model
     int dlimit = 0;  // the damping of an unlinked contact is limited to its repulsion
     int full = 0;    // links with shear spring and tangential damping
+    double qwarn = INFINITY;    // r0/r beyond which the time step exceeds the safe fraction of
+                                //   the stable bound at the local stiffness U''(r)
   };
   std::vector<FastCoeff> fast_table;    // built from coeff_table at the first compute
   // the tension yield force of a link at the mean temperature of its elements (tmelt > 0),
@@ -137,6 +140,34 @@ class PairDM2 : public Pair {
   void allocate();
   void grow_peratom();
   void check_timestep();
+  void check_inputs();    // init: time step, masses, integrator, skin, link/init, r0 vs radii
+  // every step: positions, velocities and forces of the owned elements finite (an error
+  // naming them if not), and the compression time-step warning (check_compression)
+  void check_step();
+  void check_finite();
+  [[noreturn]] void report_nonfinite();
+  // compression beyond r_crit (r0/r > qwarn of its coefficient set): noted in the loops,
+  // warned once per run on a reneighbouring or the last step
+  std::vector<double> qwarn_table;    // per coefficient set, as FastCoeff::qwarn
+  std::vector<double> xcrit_table;    // r_crit / r0 per coefficient set (0: none)
+  double comp_worst;                  // largest (r0/r) / qwarn seen since the last check
+  double comp_q;                      // r0/r of that pair
+  int comp_set;                       // its coefficient set
+  bigint comp_step;                   // and its step
+  int comp_warned, comp_active;
+  double dt_mmin;                     // smallest element mass (check_timestep)
+  void note_compression(double q, int k)
+  {
+    const double w = q / qwarn_table[k];
+    if (w > comp_worst) {
+      comp_worst = w;
+      comp_q = q;
+      comp_set = k;
+      comp_step = update_step();
+    }
+  }
+  bigint update_step() const;
+  void check_compression();
   void tally_stress(int, int, int, int, int, const double *, const double *);
   struct TallyState {    // per-step values of the inline loop's tallies
     int doatom, dolinks, cond, cond_all, dostress, dim3;
