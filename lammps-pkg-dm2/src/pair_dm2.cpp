@@ -26,6 +26,7 @@
 
 #include <cfloat>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <string>
 
@@ -76,6 +77,7 @@ PairDM2::PairDM2(LAMMPS *lmp) : Pair(lmp)
   peratom_flag = reverse_peratom = 0;
   ediss_cum = nbreak_cum = nlink_cum = 0.0;
   record_events_flag = 0;
+  fsum_step = 0.0;
   comp_worst = comp_q = 0.0;
   comp_set = 0;
   comp_step = -1;
@@ -299,6 +301,7 @@ double PairDM2::eval_general(int dostress)
         f[i][0] += fi[0];
         f[i][1] += fi[1];
         f[i][2] += fi[2];
+        fsum_step += fi[0];    // for check_step
       }
     }
   }
@@ -400,7 +403,7 @@ double PairDM2::eval(int dostress)
   double **firsthist = fix_history->firstvalue;
   if (fast_table.size() != coeff_table.size()) build_fast_table();
   const FastCoeff *ftable = fast_table.data();
-  double nlinks_now = 0.0, ediss_sum = 0.0;
+  double nlinks_now = 0.0, ediss_sum = 0.0, fsum = 0.0;
 
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
@@ -458,7 +461,6 @@ double PairDM2::eval(int dostress)
         if ((r > fc.rmin) & (r <= rhi) & (hist[S_DPL] == 0.0)) {
           const double rinv = r * rsqinv;
           const double q = fc.r0 * rinv;
-          if (q > fc.qwarn) note_compression(q, index(itype, jtype, gb));
           const double fcen = fc.fpre * q * q * (q - 1.0);
           // a temperature-dependent yield force (tmelt > 0): below it or the general law
           // (compression or tension is as likely: tested without a branch)
@@ -566,7 +568,6 @@ double PairDM2::eval(int dostress)
           tz += vtz * dt;
           const double lim = fc.gammay * r;
           const double q = fc.r0 * rinv;
-          if (q > fc.qwarn) note_compression(q, index(itype, jtype, gb));
           const double fcen = fc.fpre * q * q * (q - 1.0);
           const double t2 = dot3<D2>(tx, ty, tz, tx, ty, tz);
           // (compression or tension is as likely: tested without a branch)
@@ -641,6 +642,9 @@ double PairDM2::eval(int dostress)
     f[i][0] += fxi;
     f[i][1] += fyi;
     f[i][2] += fzi;
+    // check_step: a non-finite pair force on i makes fxi NaN or inf (an infinite f along
+    // y gives NaN in x: 0 x inf), and it stays in the sum
+    fsum += fxi;
     if (!CENTRAL) {
       torque[i][0] += txi;
       torque[i][1] += tyi;
@@ -655,6 +659,7 @@ double PairDM2::eval(int dostress)
     }
   }
   ediss_cum += ediss_sum;
+  fsum_step += fsum;
   return nlinks_now;
 }
 
@@ -681,13 +686,15 @@ void PairDM2::build_fast_table()
     f.tmelt = c.tmelt;
     f.fys = c.fys;
     f.tmelt_inv = c.tmelt > 0.0 ? 1.0 / c.tmelt : 0.0;
+    // a pair closer than r_crit (check_compression) goes through the general law, which
+    // notes it: no test in the inline loop (r_crit is usually below rmin)
     f.rmin = c.rmin;
+    if (k < xcrit_table.size() && xcrit_table[k] * c.r0 > f.rmin) f.rmin = xcrit_table[k] * c.r0;
     f.rhi = c.rfast;
     f.r0 = c.r0;
     f.fpre = c.fpre;
     f.cn = c.cn;
     f.alpha = c.alpha;
-    f.qwarn = k < qwarn_table.size() ? qwarn_table[k] : INFINITY;
   }
 }
 
@@ -1144,8 +1151,10 @@ void PairDM2::check_compression()
   MPI_Bcast(info, 3, MPI_DOUBLE, worst.rank, world);
   comp_warned = 1;
   comp_active = 0;
+  const double xcrit = xcrit_table[(int) info[1]];
   for (auto &q : qwarn_table) q = INFINITY;
-  for (auto &f : fast_table) f.qwarn = INFINITY;
+  for (auto &x : xcrit_table) x = 0.0;
+  fast_table.clear();    // rebuilt at the next step with the usual rmin
   if (comm->me != 0) return;
   const Coeffs &c = coeff_table[(int) info[1]];
   const double r = c.r0 / info[0];
@@ -1158,7 +1167,7 @@ void PairDM2::check_compression()
                  "= {:.4g}), where the time step {:.4g} exceeds {} of the stable bound {:.4g} "
                  "of the local stiffness U''(r) (the bound at r0 is {:.4g}): the integration "
                  "gains energy there; reduce the time step (warned once per run)",
-                 (bigint) info[2], r / c.r0, xcrit_table[(int) info[1]], update->dt,
+                 (bigint) info[2], r / c.r0, xcrit, update->dt,
                  SAFE_DT_FRACTION, bound, bound0);
 }
 
@@ -1168,28 +1177,37 @@ void PairDM2::check_compression()
 
 void PairDM2::check_step()
 {
-  check_finite();
-  if (comp_active && !comp_warned &&
-      (neighbor->ago == 0 || update->ntimestep >= update->laststep))
-    check_compression();
+  // every step: the sum of the pair forces of the loop (NaN or inf in one stays in it);
+  // positions and velocities when a run starts, on reneighbouring steps and at its end
+  const bool full = update->setupflag || neighbor->ago == 0 ||
+      update->ntimestep >= update->laststep;
+  // (a NaN distance or velocity also makes the dissipation of its pair NaN: ediss_cum)
+  if (!std::isfinite(fsum_step + ediss_cum) || (full && !state_finite())) report_nonfinite();
+  fsum_step = 0.0;
+  if (comp_active && !comp_warned && full) check_compression();
 }
 
 /* ----------------------------------------------------------------------
-   positions, velocities and forces of the owned elements are finite: one pass over
-   the three contiguous arrays (vectorized: a bit-and of comparisons, no branch);
-   only when it fails the elements are looked for and named (report_nonfinite)
+   positions and velocities of the owned elements are finite: one pass over the two
+   contiguous arrays that vectorizes (an integer or-reduction: a double is inf or NaN
+   when its exponent bits are all set, and then adding one to its exponent carries
+   into the sign bit)
 ------------------------------------------------------------------------- */
 
-void PairDM2::check_finite()
+bool PairDM2::state_finite() const
 {
   const int n3 = 3 * atom->nlocal;
-  if (n3 == 0) return;
-  const double *x = atom->x[0], *v = atom->v[0], *f = atom->f[0];
-  int ok = 1;
-  for (int k = 0; k < n3; ++k)
-    ok &= (std::fabs(x[k]) <= DBL_MAX) & (std::fabs(v[k]) <= DBL_MAX) &
-        (std::fabs(f[k]) <= DBL_MAX);
-  if (!ok) report_nonfinite();
+  if (n3 == 0) return true;
+  constexpr uint64_t EXP = 0x7ff0000000000000ULL, ONE = 0x0010000000000000ULL;
+  uint64_t acc = 0;
+  for (const double *a : {atom->x[0], atom->v[0]}) {
+    for (int k = 0; k < n3; ++k) {
+      uint64_t u;
+      memcpy(&u, a + k, sizeof(u));
+      acc |= (u & EXP) + ONE;
+    }
+  }
+  return (acc >> 63) == 0;
 }
 
 void PairDM2::report_nonfinite()
@@ -1260,12 +1278,12 @@ void PairDM2::check_inputs()
   if (atom->rmass_flag) {
     tagint bad = MAXTAGINT, badall;
     for (int i = 0; i < atom->nlocal; i++)
-      if (!(atom->rmass[i] > 0.0) || !std::isfinite(atom->rmass[i]))
+      if (!(atom->rmass[i] > 0.0) || !std::isnormal(atom->rmass[i]))
         bad = MIN(bad, atom->tag[i]);
     MPI_Allreduce(&bad, &badall, 1, MPI_LMP_TAGINT, MPI_MIN, world);
     if (badall != MAXTAGINT)
-      error->all(FLERR, "Pair style dm2: element {} has a mass that is not a finite number > 0 "
-                        "(at step {}): every element needs a mass > 0 (set ... mass, or "
+      error->all(FLERR, "Pair style dm2: element {} has a mass that is not a finite normal number "
+                        "> 0 (at step {}): every element needs a mass > 0 (set ... mass, or "
                         "density with a diameter > 0)", badall, update->ntimestep);
   }
 

@@ -104,8 +104,6 @@ class PairDM2 : public Pair {
     int ok = 0;      // no tangential forces: the paper's model
     int dlimit = 0;  // the damping of an unlinked contact is limited to its repulsion
     int full = 0;    // links with shear spring and tangential damping
-    double qwarn = INFINITY;    // r0/r beyond which the time step exceeds the safe fraction of
-                                //   the stable bound at the local stiffness U''(r)
   };
   std::vector<FastCoeff> fast_table;    // built from coeff_table at the first compute
   // the tension yield force of a link at the mean temperature of its elements (tmelt > 0),
@@ -144,11 +142,12 @@ class PairDM2 : public Pair {
   // every step: positions, velocities and forces of the owned elements finite (an error
   // naming them if not), and the compression time-step warning (check_compression)
   void check_step();
-  void check_finite();
+  bool state_finite() const;
+  double fsum_step;    // sum of the pair forces of the step (check_step)
   [[noreturn]] void report_nonfinite();
   // compression beyond r_crit (r0/r > qwarn of its coefficient set): noted in the loops,
   // warned once per run on a reneighbouring or the last step
-  std::vector<double> qwarn_table;    // per coefficient set, as FastCoeff::qwarn
+  std::vector<double> qwarn_table;    // per coefficient set: r0/r_crit (INFINITY: none)
   std::vector<double> xcrit_table;    // r_crit / r0 per coefficient set (0: none)
   double comp_worst;                  // largest (r0/r) / qwarn seen since the last check
   double comp_q;                      // r0/r of that pair
