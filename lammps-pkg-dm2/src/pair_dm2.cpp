@@ -1230,9 +1230,9 @@ void PairDM2::report_nonfinite()
     nbad++;
   }
   if (nbad > 10) ids += fmt::format(" ... ({} in all on this rank)", nbad);
-  if (bx) what += " position";
-  if (bv) what += " velocity";
-  if (bf) what += " force";
+  for (const char *w : {bx ? "position" : nullptr, bv ? "velocity" : nullptr,
+                        bf ? "force" : nullptr})
+    if (w) what += (what.empty() ? " " : ", ") + std::string(w);
   // the likely causes: elements at the same point (r = 0), an element without mass
   std::string cause;
   const int *ilist = list ? list->ilist : nullptr;

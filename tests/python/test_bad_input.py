@@ -16,9 +16,9 @@ import subprocess
 import numpy as np
 import pytest
 
-from dm2decks import ALPHA, CN, D, MASS, RMAX, RMIN
+from dm2decks import ALPHA, CN, D, MASS
 
-GOOD = f"{ALPHA} 1 2 {D} {RMIN} {RMAX} {CN}"
+GOOD = f"{ALPHA} 1 2 1e-6 0.9e-6 1.01e-6 {CN}"    # as dm2decks (D, RMIN, RMAX), written plainly
 FULL = GOOD + " kt 5.0e10 ct 5.0"
 INTEGRATE = "fix nve all nve/sphere disc\nfix 2d all enforce2d\n"
 NEIGHBOR = "neighbor 2.0e-7 bin\n"
@@ -171,7 +171,9 @@ case("coeff-gb-without-molecules", deck(coeff=GOOD + " gb/rmax 1.005e-6"),
      "grain-boundary (gb/) coefficients need molecule IDs")
 case("coeff-tmelt-without-temperature", deck(coeff=GOOD + " tmelt 1358"),
      "tmelt needs a per-atom temperature")
-case("coeff-missing-pair", deck(ntypes=2), "has no mixing rule: set pair_coeff 1 2 explicitly")
+case("coeff-missing-type", deck(ntypes=2), "All pair coeffs are not set")
+case("coeff-missing-pair", deck(ntypes=2, more_coeff=f"pair_coeff 2 2 {GOOD}\n"),
+     "Pair style dm2 has no mixing rule: set pair_coeff 1 2 explicitly")
 case("style-cutoff-below-earlier-rmax",
      deck(extra="pair_style dm2 1.0e-6\n", run=""), "cutoff 1e-06 is less than an rmax 1.01e-06")
 
@@ -187,7 +189,7 @@ case("nve-sphere-without-disc", deck(integrate="fix nve all nve/sphere\nfix 2d a
 case("neighbor-skin-default", deck(neighbor=""),
      "Pair style dm2: the neighbor skin 0.001 is 909 times the pair cutoff 1.1e-06")
 case("atom-style-atomic",
-     deck().replace("atom_style sphere", "atom_style atomic").replace(
+     deck(integrate="").replace("atom_style sphere", "atom_style atomic").replace(
          f"set type 1 mass {MASS}\nset type 1 diameter {D}\n", "mass 1 1e-9\n"),
      "requires atom attributes radius, rmass, omega and torque")
 case("no-ghost-velocities", deck().replace("comm_modify vel yes\n", ""), "comm_modify vel yes")
@@ -222,7 +224,7 @@ case("heat-cv-zero", heat("0 401"), "Fix dm2/heat cv must be > 0, got 0")
 case("heat-cv-neg", heat("-385 401"), "Fix dm2/heat cv must be > 0, got -385")
 case("heat-cv-tiny", heat("1e-300 401"),
      "Fix dm2/heat: the heat capacity cv M = 1e-300 x 7.7")
-case("heat-cv-unphysical", heat("0.385 401"),
+case("heat-cv-unphysical", heat("0.385 401 conduction no"),
      "Fix dm2/heat cv 0.385 J/(kg K) is outside 50-20000 J/(kg K)", W)
 case("heat-lambda-nan", heat("385 abc"), "Fix dm2/heat lambda must be a number, got 'abc'")
 case("heat-lambda-inf", heat("385 1e400"), "Fix dm2/heat lambda must be a finite number")
@@ -319,12 +321,13 @@ def test_bad_input(dm2_env, tmp_path, text, message, kind):
         error = str(exc)
     finally:
         lmp.close()
+    text = log.read_text()    # the exception's message is cut at 100 characters: the log's is whole
     if kind == E:
         assert error is not None, f"accepted silently; expected an error: {message}"
-        assert message in error, error
+        errors = [l for l in text.splitlines() if l.startswith("ERROR")]
+        assert any(message in e for e in errors), (error, errors)
     else:
         assert error is None, error
-        text = log.read_text()
         warnings = [l for l in text.splitlines() if l.startswith("WARNING")]
         assert any(message in w for w in warnings), warnings
 
@@ -449,16 +452,19 @@ def test_same_point_stops_lmp(run_lmp):
             "same point (r = 0)") in run.stdout
 
 
-def test_vanishing_mass_stops_at_the_step(run_lmp):
-    """A mass of 3e-308 kg (normal, > 0): the first kick makes the velocity of element 2
-    infinite; the check stops the run at step 1 naming it (the position follows in the same
-    step: both are named)."""
-    text = deck(run="run 10\n", second="2.95e-6 1e-6", extra="set atom 2 mass 3e-308\n")
+def test_infinite_velocity_stops_lmp_at_its_step(run_lmp):
+    """Five good steps, then element 2 given an infinite velocity (an atom-style variable; the
+    set command refuses such a number typed in): the next run stops at its first step, 5,
+    naming element 2's velocity (and the NaN force it gives the pair)."""
+    text = deck(style="1.1e-6 link/init 1.005e-6", run="run 5\n",
+                extra="variable big atom 1e300*1e300*(id==2)\n") + (
+        "set group all vx v_big\nrun 5\n")
     run = run_lmp(text)
     assert run.returncode != 0
-    m = re.search(r"Pair dm2: non-finite (.*) of element\(s\) 2 at step (\d+)", run.stdout)
+    m = re.search(r"Pair dm2: non-finite (.*) of element\(s\) ([\d ]+) at step (\d+)",
+                  run.stdout)
     assert m, run.stdout[-3000:]
-    assert "velocity" in m.group(1) and m.group(2) == "1"
+    assert "velocity" in m.group(1) and "2" in m.group(2).split() and m.group(3) == "5"
 
 
 def test_zero_mass_refused_at_init(dm2_env, tmp_path):
@@ -515,10 +521,10 @@ def test_compression_warns_once(run_lmp):
     k = lambda x: 3 * x ** -4 - 2 * x ** -3
     assert ratio < rcrit
     bound0 = 2 / np.sqrt(12 * ALPHA * 2 / D ** 2 / MASS)
-    assert bound == pytest.approx(bound0 / np.sqrt(k(ratio)), rel=1e-3)
+    assert bound == pytest.approx(bound0 / np.sqrt(k(ratio)), rel=2e-3)   # ratio: 4 digits
     assert 3e-11 > 0.25 * bound
     assert k(rcrit) == pytest.approx((0.5 / 3e-11) ** 2 * MASS / 12 / (ALPHA * 2 / D ** 2),
-                                     rel=1e-6)
+                                     rel=1e-3)    # r_crit/r0: 4 digits
 
 
 def test_gentle_compression_does_not_warn(run_lmp):
