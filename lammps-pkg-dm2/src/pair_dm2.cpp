@@ -985,8 +985,6 @@ void PairDM2::coeff(int narg, char **arg)
 
 void PairDM2::init_style()
 {
-  check_inputs();
-
   // fix enforce2d on group all keeps a 2D system in its plane (check_planar)
   enforce2d_all = 0;
   for (const auto &fix : modify->get_fix_by_style("^enforce2d"))
@@ -1010,6 +1008,7 @@ void PairDM2::init_style()
           error->all(FLERR, "Pair style dm2 tmelt needs a per-atom temperature: use "
                             "fix property/atom temperature ghost yes (or fix dm2/heat)");
       }
+  check_inputs();
 
   apply_damping_mode();
   fast_table.clear();    // coefficients may have changed: rebuilt at the next compute
