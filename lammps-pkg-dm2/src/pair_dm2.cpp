@@ -1248,6 +1248,12 @@ void PairDM2::report_nonfinite()
   for (int i = 0; i < nlocal && cause.size() < 400; i++)
     if (!(atom->rmass[i] > 0.0) || !std::isfinite(atom->rmass[i]))
       cause += fmt::format(" element {} has mass {};", atom->tag[i], atom->rmass[i]);
+  if (nbad == 0)
+    error->one(FLERR,
+               "Pair dm2: a non-finite pair force or dissipated energy in the pair loop at step "
+               "{}, though the positions, velocities and forces of this rank's elements are "
+               "finite (a ghost element's velocity or position?): the run is stopped",
+               update->ntimestep);
   error->one(FLERR,
              "Pair dm2: non-finite{} of element(s){} at step {}:{} the run is stopped (two "
              "elements at the same point, a zero mass or an unstable time step make forces, "
