@@ -142,9 +142,21 @@ def test_vortices_analysis_lifetime_and_location(vortex_run):
 
 
 def test_voronoi_grains_are_periodic():
+    """Each element belongs to the seed nearest to it or to one of its images x +- width (the
+    lattice is periodic in x), computed here with the images written out; the seeds are the
+    first draws of the same generator. Without the images 47 of the 400 elements (those near
+    the seam) would be assigned differently: the test tells the two apart."""
+    width = 20e-6
     pos = hex_lattice(20, 10)
-    mol = voronoi_grains(pos, 6, 20e-6, np.random.default_rng(0))
+    mol = voronoi_grains(pos, 6, width, np.random.default_rng(0))
     assert set(mol) <= set(range(1, 7)) and len(set(mol)) >= 4
+    seeds = np.random.default_rng(0).uniform(pos.min(axis=0), pos.max(axis=0), size=(6, 2))
+    dy2 = (pos[:, None, 1] - seeds[None, :, 1]) ** 2
+    d2 = {s: (pos[:, None, 0] - seeds[None, :, 0] - s) ** 2 + dy2 for s in (-width, 0.0, width)}
+    periodic = np.argmin(np.minimum(np.minimum(d2[-width], d2[0.0]), d2[width]), axis=1) + 1
+    plain = np.argmin(d2[0.0], axis=1) + 1
+    np.testing.assert_array_equal(mol, periodic)
+    assert np.sum(plain != mol) >= 20, "no element is nearer a seed's image: the test is void"
 
 
 def test_fit_is_scipy_least_squares():

@@ -10,6 +10,8 @@ round-off, which in 200 steps of this lattice grows to ~1e-14 r0 (measured); a w
 either path moves positions by > 1e-9 r0 within a few steps.
 """
 
+import re
+
 import numpy as np
 import pytest
 
@@ -68,6 +70,12 @@ def test_inline_loop_equals_general_law(run_lmp, tmp_path, model, dim):
 
 
 def test_fastpath_keyword_is_checked(run_lmp):
+    """`fastpath maybe` is refused by pair dm2's own parsing with LAMMPS' boolean message (the
+    log echoes the command, so finding the word "fastpath" in it would prove nothing); yes and
+    no are accepted."""
     run = run_lmp("units si\npair_style dm2 1.1e-6 fastpath maybe\n")
     assert run.returncode != 0
-    assert "fastpath" in run.log + run.stdout or "Expected boolean" in run.log + run.stdout
+    assert re.search(r"^ERROR: Expected boolean parameter instead of 'maybe' .*"
+                     r"\(src/pair_dm2\.cpp:\d+\)$", run.stdout, flags=re.M), run.stdout[-2000:]
+    for value in ("yes", "no"):
+        run_lmp(f"units si\npair_style dm2 1.1e-6 fastpath {value}\n").check()

@@ -11,6 +11,7 @@ import re
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 from dm2decks import (ALPHA, CN, D, MASS, RMAX, RMIN, central_force, hex_lattice,
                       read_dump, temperature_for_vrms)
@@ -336,27 +337,31 @@ def pair_force_log(deck_tail_steps, extra_coeff, temperature, rs):
 @pytest.mark.parametrize("temperature", [0.0, 679.0])
 def test_tension_yield_plateau_reads_element_temperature(run_lmp, temperature):
     """rs = 1.004 r0, tmelt = 1358 K: beyond rs the tensile force stays at f(rs) (1 - T/tmelt),
-    with T the per-atom temperature of fix property/atom (0 K and half the melting point)."""
+    with T the per-atom temperature of fix property/atom (0 K and half the melting point).
+    r(t) = r0 + 1 m/s t (fix move), sampled every 10 steps (every 1e-4 r0): the rows below the
+    yield point (39 at 0 K, 19 at 679 K) carry the elastic force of Eq. 5, those beyond it the
+    cap, and the dissipated energy is the plastic work cap x (r - r_y), r_y the distance where
+    the elastic force reaches the cap. Measured: force differences <= 9.4e-14 f(rs) (the log's
+    15 digits), plastic work to 4.2e-14 relative; bounds 1e-12 f(rs) and 1e-12."""
     rs = 1.004 * D
     steps = 900    # stretch to 1.009 r0 < rmax
     run = run_lmp(pair_force_log(steps, "tmelt 1358", temperature, rs)).check()
     rows = thermo_rows(run.log)
     fys = -central_force(rs)
     cap = fys * (1.0 - temperature / 1358.0)
+    r_y = brentq(lambda r: -central_force(r) - cap, D, rs, xtol=1e-24, rtol=1e-15)
     # force of compute pair/local is fforce * r; tension is negative
-    plateau = [r for r in rows if r[1] > rs + 2e-10 and r[1] < RMAX]
-    assert plateau, "never reached the plateau"
-    for r in plateau:
-        tension = -r[2] * 1.0
-        assert abs(tension - cap) < 1.0e-9 * fys, (r, cap)
+    plateau = [r for r in rows if r_y + 1e-12 < r[1] < RMAX]
+    assert len(plateau) > 40, "never reached the plateau"
+    errors = [abs(-r[2] - cap) for r in plateau]
     # below the plateau the force is the elastic one
-    elastic = [r for r in rows if D < r[1] < D + 1e-10 and -central_force(r[1]) < cap]
-    for r in elastic:
-        assert abs(-r[2] - (-central_force(r[1]))) < 1.0e-9 * fys
-    # the plastic work is dissipated: cap x plastic stretch
+    elastic = [r for r in rows if D < r[1] < r_y - 1e-12]
+    assert len(elastic) == (39 if temperature == 0.0 else 19), len(elastic)
+    errors += [abs(-r[2] - (-central_force(r[1]))) for r in elastic]
+    assert max(errors) < 1.0e-12 * fys, max(errors) / fys
+    # the plastic work is dissipated: cap x plastic stretch (nothing else dissipates)
     last = rows[-1]
-    r_y = [r for r in rows if r[1] > rs][0]
-    assert last[4] > 0.0
+    assert last[4] == pytest.approx(cap * (last[1] - r_y), rel=1e-12)
 
 
 # ----------------------------------------------------------------------------------------------
