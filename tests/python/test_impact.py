@@ -114,9 +114,9 @@ def test_free_surface_history_same_on_two_ranks(repo_root, dm2_env, lmp, specime
 
 def test_analysis_of_an_impact_deck_run(repo_root, dm2_env, lmp, specimen):
     """`dm2 analyze` end to end on a run written by the impact deck: it reads the deck's dump,
-    free-surface file and breaks, finds the front (U_s between 0.5 and 1.1 of the jump
-    conditions: the polycrystal is softer than the crystal) and a free-surface dispersion, and
-    writes report.md with the validation table."""
+    free-surface file and breaks, finds the front (U_s 0.68 of the jump conditions, as the
+    full-size specimens: the polycrystal is softer than the crystal alpha was calibrated on) and
+    a free-surface dispersion, and writes report.md with the validation table."""
     import subprocess
     out = run_impact(repo_root, dm2_env, lmp, specimen, "analyzed", tend="15e-9",
                      extra=["-var", "dump_ns", "0.5"])
@@ -127,6 +127,12 @@ def test_analysis_of_an_impact_deck_run(repo_root, dm2_env, lmp, specimen):
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     metrics = json.loads((out / "analysis" / "metrics.json").read_text())
     front = metrics["front"]
-    assert 0.5 < front["shock_speed"] / front["shock_speed_jump"] < 1.1, front
+    # U_s / U_s(jump conditions): measured 0.681 here (2774 +- 109 m/s, the fit's error, against
+    # 4073 m/s); the full-size specimens of the validation campaign give 2777 +- 57 m/s over 5
+    # seeds (docs/validation/report.md, R2), 0.682. Band +-0.08, 3x this run's fit error.
+    # U_s is the front's speed in the wall's frame plus u_p = 89 m/s (by definition, round-off)
+    assert 0.60 < front["shock_speed"] / front["shock_speed_jump"] < 0.76, front
+    assert front["shock_speed_err"] < 200.0, front
+    assert front["shock_speed"] - front["front_speed"] == pytest.approx(89.0, rel=1e-9), front
     report = (out / "report.md").read_text()
     assert "| R5 |" in report and "| R2 |" in report
