@@ -84,10 +84,13 @@ def test_friction_contacts_energy_balance(make_lammps):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "found by this test: with Coulomb friction the ledger is first order in dt (ratio 2.27, "
-    "also 2.19 with ct = 0 and 2.42 without spins; 4.0 without the friction spring). Likely "
-    "cause: a spring at its cap when the cap mu F_n shrinks loses 0.5 kt (lim_old^2 - lim^2) "
-    "and the law books kt lim (lim_old - lim), short by 0.5 kt (lim_old - lim)^2 per step"))
+    "found by this test: with Coulomb friction the ledger is first order in dt (ratio 2.27; "
+    "2.19 with ct = 0, 2.42 without spins, 4.0 without the friction spring). The law books the "
+    "slip of a capped spring as kt lim (mag - lim), the force at the end of the step; the work "
+    "of velocity Verlet's kicks is the trapezoid 0.5 kt (|dt_old| + lim) (mag - lim), which "
+    "differs when the cap mu F_n changes from step to step. Booked as the trapezoid (tried on "
+    "a scratch copy of dm2_law.cpp) the error is 3.6e-4 and 8.8e-5, ratio 4.07, and the C++ "
+    "law tests still pass"))
 def test_friction_contacts_energy_balance_second_order(make_lammps):
     """What the friction contacts should satisfy, as the links do: the error falls ~4x when dt
     halves. Fails today (strict xfail): remove the mark when the law is second order."""
