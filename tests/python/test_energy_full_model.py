@@ -88,8 +88,8 @@ def test_friction_contacts_energy_balance(make_lammps):
     "2.19 with ct = 0, 2.42 without spins, 4.0 without the friction spring). The law books the "
     "slip of a capped spring as kt lim (mag - lim), the force at the end of the step; the work "
     "of velocity Verlet's kicks is the trapezoid 0.5 kt (|dt_old| + lim) (mag - lim), which "
-    "differs when the cap mu F_n changes from step to step. Booked as the trapezoid (tried on "
-    "a scratch copy of dm2_law.cpp) the error is 3.6e-4 and 8.8e-5, ratio 4.07, and the C++ "
+    "differs when the cap mu F_n changes from step to step. Booked as the trapezoid (a temporary "
+    "edit of dm2_law.cpp, reverted) the error is 3.6e-4 and 8.8e-5, ratio 4.07, and the C++ "
     "law tests still pass"))
 def test_friction_contacts_energy_balance_second_order(make_lammps):
     """What the friction contacts should satisfy, as the links do: the error falls ~4x when dt
