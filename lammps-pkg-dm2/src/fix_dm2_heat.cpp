@@ -103,12 +103,31 @@ int FixDM2Heat::setmask()
 
 void FixDM2Heat::init()
 {
-  // one fix heats the elements: a second would add every step's dissipation again
+  // several fixes dm2/heat (e.g. materials of different cv) must heat disjoint groups: an
+  // element in two would take every step's dissipation twice; and one at most conducts (the
+  // pair conducts for one fix: its lambda, within its group)
   const auto heats = modify->get_fix_by_style("^dm2/heat$");
-  if (heats.size() > 1)
-    error->all(FLERR, "Fix dm2/heat: {} fixes dm2/heat are defined (IDs {} and {}): one fix "
-                      "dm2/heat may be defined, a second would heat the elements twice",
-               heats.size(), heats[0]->id, heats[1]->id);
+  if (heats.size() > 1) {
+    int nconduct = 0, groupbits = 0, overlap = 0;
+    for (auto *h : heats) {
+      auto *heat = dynamic_cast<FixDM2Heat *>(h);
+      if (heat && heat->conduction && heat->lambda > 0.0) nconduct++;
+      for (int i = 0; i < atom->nlocal; i++)
+        if ((atom->mask[i] & h->groupbit) && (atom->mask[i] & groupbits)) overlap = 1;
+      groupbits |= h->groupbit;
+    }
+    int overlap_all = 0;
+    MPI_Allreduce(&overlap, &overlap_all, 1, MPI_INT, MPI_MAX, world);
+    if (overlap_all)
+      error->all(FLERR, "Fix dm2/heat: {} fixes dm2/heat are defined (IDs {} and {}) and an "
+                        "element is in the groups of two: each element may be heated by one fix "
+                        "dm2/heat (give them disjoint groups), a second would heat it twice",
+                 heats.size(), heats[0]->id, heats[1]->id);
+    if (nconduct > 1)
+      error->all(FLERR, "Fix dm2/heat: {} of the {} fixes dm2/heat conduct (lambda > 0, "
+                        "conduction yes): one at most may (pair dm2 conducts for one fix)",
+                 nconduct, heats.size());
+  }
   if (!(update->dt > 0.0) || !std::isfinite(update->dt))
     error->all(FLERR, "Fix dm2/heat: the time step must be a finite number > 0, got {}",
                update->dt);

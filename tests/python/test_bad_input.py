@@ -244,8 +244,11 @@ case("heat-conduction-twice", heat("385 401 conduction no conduction no"),
 case("heat-unknown-keyword", heat("385 401 foo 1"),
      "Unknown fix dm2/heat keyword foo: allowed are tref and conduction")
 case("heat-twice", heat("385 401", extra="fix heat2 all dm2/heat 385 401\n"),
-     "Fix dm2/heat: 2 fixes dm2/heat are defined (IDs heat and heat2): one fix dm2/heat may be "
-     "defined, a second would heat the elements twice")
+     "Fix dm2/heat: 2 fixes dm2/heat are defined (IDs heat and heat2) and an element is in the "
+     "groups of two: each element may be heated by one fix dm2/heat")
+case("heat-two-conducting", heat("385 401", extra="group g1 id 1\ngroup g2 id 2\nunfix heat\n"
+                                 "fix heat1 g1 dm2/heat 385 401\nfix heat2 g2 dm2/heat 385 401\n"),
+     "Fix dm2/heat: 2 of the 2 fixes dm2/heat conduct (lambda > 0, conduction yes): one at most")
 case("heat-no-temperature", heat("385 401", setup=""), "Fix dm2/heat needs a per-atom temperature")
 case("heat-temperature-never-set",
      heat("385 401", setup="fix T all property/atom temperature ghost yes\n"),

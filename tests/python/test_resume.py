@@ -78,10 +78,30 @@ def run_killed(repo_root, dm2_env, cmd, out, after_step):
         assert time.time() - t0 < 600, "no checkpoint after 600 s"
         time.sleep(0.02)
     time.sleep(0.3)
+    kill9(proc, out)
+    assert not (out / "complete.json").exists(), "the run completed before it was killed"
+
+
+def kill9(proc, tag):
+    """kill -9 the process group of proc and every process whose command line holds tag (the
+    MPI ranks: Open MPI starts them in process groups of their own)."""
     import os
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    assert not (out / "complete.json").exists(), "the run completed before it was killed"
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                cmdline = f.read().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        if str(tag) in cmdline and int(pid) != os.getpid():
+            try:
+                os.kill(int(pid), signal.SIGKILL)
+            except OSError:
+                pass
+    time.sleep(0.5)
 
 
 def dump_frames(path):
@@ -213,12 +233,55 @@ def test_incomplete_run_without_checkpoint(repo_root, dm2_env, lmp, spec):
     while not (out / "energy.txt").is_file() or len((out / "energy.txt").read_text()) < 2000:
         assert proc.poll() is None and time.time() - t0 < 600
         time.sleep(0.02)
-    import os
-    os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait()
+    kill9(proc, out)
     proc = run(repo_root, dm2_env, command(lmp, dm2_env, spec, out, extra=[
         "-var", "resume", "yes", "-var", "checkpoint_ns", "0"]), ok=False)
     assert "holds an incomplete run without a checkpoint: it cannot be resumed" in proc.stdout
     proc = run(repo_root, dm2_env, command(lmp, dm2_env, spec, out, extra=[
         "-var", "checkpoint_ns", "0"]), ok=False)
     assert "holds an incomplete run without a checkpoint: -var overwrite yes" in proc.stdout
+
+
+def test_killed_build_resumed_equals_straight_build(repo_root, dm2_env, lmp, spec):
+    """build_polycrystal.in killed in its second cycle and resumed from the checkpoint of the
+    first gives the straight build's specimen: the same integers (cycles, links, boundary
+    states, broken and formed links), the floats to round-off (measured: width 5e-13, residual
+    stress maxima 2e-10 relative; the resumed build sums its forces in another atom order)."""
+    prefix = spec["work"] / "killedbuild"
+    base = [lmp, "-nocite", "-in", "build_polycrystal.in", "-log", "none", "-var", "prefix",
+            str(prefix), *SMALL[:6]]
+    proc = subprocess.Popen(base, cwd=repo_root / "inputs", env=dm2_env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    ckvars = prefix.with_name(prefix.name + ".ckpt.vars")
+    t0 = time.time()
+    while not (ckvars.is_file() and "bld_stage equal 1" in ckvars.read_text()):
+        assert proc.poll() is None, "the build ended before its first cycle's checkpoint"
+        assert time.time() - t0 < 600
+        time.sleep(0.05)
+    time.sleep(1.0)
+    kill9(proc, prefix)
+    summary = prefix.with_name(prefix.name + "_summary.json")
+    assert not summary.exists()
+    # refused without resume; resumed with it
+    out = run(repo_root, dm2_env, base, ok=False)
+    assert "is a started build with a checkpoint: -var resume yes continues it" in out.stdout
+    out = run(repo_root, dm2_env, base + ["-var", "t_hold", "21e-9", "-var", "resume", "yes"],
+              ok=False)
+    assert "the -var values differ from those the build" in out.stdout
+    out = run(repo_root, dm2_env, base + ["-var", "resume", "yes"])
+    assert "resuming" in out.stdout and "after stage 1" in out.stdout
+    assert not ckvars.exists(), "the checkpoint was left"
+    a = json.loads(spec["spec"].with_name("spec_summary.json").read_text())
+    b = json.loads(summary.read_text())
+    assert b["resumed_after_stage"] == 1 and a["resumed_after_stage"] == -1
+    for key, va in a.items():
+        if key in ("wall_time_s", "resumed_after_stage"):
+            continue
+        if isinstance(va, (bool, str)) or float(va).is_integer():
+            assert b[key] == va, key
+        else:
+            assert b[key] == pytest.approx(va, rel=1e-9, abs=1e-15), key
+    # a finished specimen is not built again
+    out = run(repo_root, dm2_env, base, ok=False)
+    assert "is a finished specimen" in out.stdout and "-var overwrite yes builds it again" in out.stdout
