@@ -138,7 +138,7 @@ def test_run_metrics_of_a_crack_in_compression(tmp_path):
     add(row_pairs(18, 20, 2), 8.1e-9, gb=1)
     add(row_pairs(20, 5, 2), truth["t_arrival"] + 2e-9)
     ev = {k: np.array(v) for k, v in ev.items()}
-    write_breaks(path / "breaks.dump", [(0, None), (1700, ev)])
+    write_breaks(path / "breaks.dump", [(1700, ev)], every=50, n_steps=3000)
     a = analyze_run(path, ["front", "ejecta"])
     b = a.metrics["breaks"]
     assert b["in_compression_interior"] == 8

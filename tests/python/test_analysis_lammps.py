@@ -8,6 +8,7 @@ breaks.dump and run.json. 3000 steps (30 ns): the front crosses, the free surfac
 the release reaches the wall, where links break.
 """
 
+import json
 import subprocess
 
 import numpy as np
@@ -142,16 +143,25 @@ def test_two_ranks_give_the_same_frames(tiny, tmp_path, dm2_env, lmp):
 def test_missing_files_are_named(tmp_path, tiny):
     with pytest.raises(MissingRunFile, match="run.json"):
         RunDir(tmp_path)
-    (tmp_path / "run.json").write_text('{"v": 89}')
+    keys = {"v": 89, "dt": 1e-11, "dump_every": 50, "width": 2e-5, "y_wall": 0.0, "d": 1e-6,
+            "rho0": 8930, "c0": 3940, "s": 1.489}
+    (tmp_path / "run.json").write_text(json.dumps(keys))
     run = RunDir(tmp_path)
     with pytest.raises(MissingRunFile, match="dump.lammpstrj.gz"):
         run.dump_path
     with pytest.raises(MissingRunFile, match="breaks.dump"):
         run.breaks()
-    (tmp_path / "run.json").write_text('{"velocity": 89, "cn": 25.9}')
-    assert RunDir(tmp_path).params.eta == 25.9
-    (tmp_path / "run.json").write_text('{"dt": 1e-11}')
+    # exact keys only: no alias (velocity for v, cn for eta), no default for what changes a
+    # number
+    (tmp_path / "run.json").write_text(json.dumps(dict(keys, cn=25.9)))
+    assert RunDir(tmp_path).params.eta is None
+    (tmp_path / "run.json").write_text(json.dumps({k: x for k, x in keys.items() if k != "v"}
+                                                  | {"velocity": 89}))
     with pytest.raises(ValueError, match="impact velocity"):
+        RunDir(tmp_path)
+    (tmp_path / "run.json").write_text(json.dumps({k: x for k, x in keys.items()
+                                                   if k != "dump_every"}))
+    with pytest.raises(ValueError, match="lacks the key.s. dump_every"):
         RunDir(tmp_path)
 
 

@@ -8,6 +8,7 @@ every run and writes the validation report (into its own folder, e.g. docs/valid
 stay in out/).
 """
 
+import json
 import os
 import shlex
 import shutil
@@ -39,6 +40,8 @@ class ImpactDeck:
     velocity_var: str = "v"
     seed_var: str = "seed"
     out_var: str = "out"
+    resume_var: str = "resume"
+    overwrite_var: str = "overwrite"
 
     @classmethod
     def default(cls, root=None):
@@ -48,14 +51,24 @@ class ImpactDeck:
     def cwd(self):
         return Path(self.path).resolve().parent
 
-    def command(self, v, seed, out, np=1, lmp="lmp", mpirun="mpirun"):
+    def command(self, v, seed, out, np=1, lmp="lmp", mpirun="mpirun", mode=None):
         """The argv that runs one impact, ``mpirun -np N lmp -in <deck> -var v V -var seed S
         -var out OUT`` (run in :attr:`cwd`; ``out`` absolute; LAMMPS's log before the deck's
-        own ``log`` command goes to OUT/log.setup.lammps)."""
+        own ``log`` command goes to OUT/log.setup.lammps). ``mode`` ``"resume"`` adds
+        ``-var resume yes`` (continue an incomplete run from its last checkpoint),
+        ``"overwrite"`` ``-var overwrite yes`` (clear the folder, start afresh): without
+        either the deck refuses a folder that holds a run.json."""
         out = Path(out).resolve()
-        return [mpirun, "-np", str(np), lmp, "-nocite", "-log", str(out / "log.setup.lammps"),
-                "-in", Path(self.path).name, "-var", self.velocity_var, f"{v:g}",
-                "-var", self.seed_var, str(seed), "-var", self.out_var, str(out)]
+        cmd = [mpirun, "-np", str(np), lmp, "-nocite", "-log", str(out / "log.setup.lammps"),
+               "-in", Path(self.path).name, "-var", self.velocity_var, f"{v:g}",
+               "-var", self.seed_var, str(seed), "-var", self.out_var, str(out)]
+        if mode == "resume":
+            cmd += ["-var", self.resume_var, "yes"]
+        elif mode == "overwrite":
+            cmd += ["-var", self.overwrite_var, "yes"]
+        elif mode is not None:
+            raise ValueError(f"unknown run mode {mode!r} (resume, overwrite or None)")
+        return cmd
 
 
 @dataclass
@@ -65,46 +78,75 @@ class PlannedRun:
     out: Path
     cmd: list
     done: bool
+    state: str = ""
 
     def shell(self, cwd):
         return f"cd {shlex.quote(str(cwd))} && " + " ".join(shlex.quote(c) for c in self.cmd)
 
 
 def run_is_complete(out):
-    """A run folder holds run.json, a dump and a log that ended (the deck's own log.lammps,
-    or the log.setup.lammps the campaign asks lmp for)."""
+    """The run folder holds the ``complete.json`` marker the deck writes last, when the run
+    reached its end (``"complete": true``); nothing else counts (not the log)."""
+    marker = Path(out) / "complete.json"
+    if not marker.is_file():
+        return False
+    try:
+        return json.loads(marker.read_text(errors="replace")).get("complete") is True
+    except (json.JSONDecodeError, AttributeError):
+        return False
+
+
+def has_checkpoints(out):
+    """The folder holds restart files of the deck's checkpoints (``checkpoint.*.restart``)."""
+    return any(Path(out).glob("checkpoint.*.restart"))
+
+
+def run_mode(out, force=False):
+    """How the deck is to be run into ``out``: (mode, state). ``mode`` is None (a new folder,
+    or one without run.json), ``"resume"`` (an incomplete run with checkpoints),
+    ``"overwrite"`` (an incomplete run without, or a complete one with ``force``) or
+    ``"skip"`` (complete)."""
     out = Path(out)
-    dump = (out / "dump.lammpstrj.gz").is_file() or (out / "dump.lammpstrj").is_file()
-    ended = any(log.is_file() and "Total wall time" in log.read_text(errors="replace")
-                for log in (out / "log.lammps", out / "log.setup.lammps"))
-    return (out / "run.json").is_file() and dump and ended
+    if run_is_complete(out):
+        return ("overwrite", "complete, run again (--force)") if force \
+            else ("skip", "done, skipped")
+    if not (out / "run.json").is_file():
+        return None, "to run"
+    if has_checkpoints(out):
+        return "resume", "incomplete, to resume from its last checkpoint"
+    return "overwrite", "incomplete without checkpoint, to run again from the start"
 
 
-def plan(deck, velocities, seeds, out_root, np=1, lmp="lmp", mpirun="mpirun"):
-    """The runs of a campaign: one per (velocity, seed), in out_root/v<V>_s<seed>/."""
+def plan(deck, velocities, seeds, out_root, np=1, lmp="lmp", mpirun="mpirun", force=False):
+    """The runs of a campaign: one per (velocity, seed), in out_root/v<V>_s<seed>/, each with
+    the command for its folder's state (:func:`run_mode`)."""
     runs = []
     for v in velocities:
         for seed in seeds:
             out = Path(out_root) / f"v{v:g}_s{seed}"
-            runs.append(PlannedRun(v, seed, out, deck.command(v, seed, out, np, lmp, mpirun),
-                                   run_is_complete(out)))
+            mode, state = run_mode(out, force)
+            cmd = deck.command(v, seed, out, np, lmp, mpirun,
+                               mode=None if mode == "skip" else mode)
+            runs.append(PlannedRun(v, seed, out, cmd, mode == "skip", state))
     return runs
 
 
 def run_campaign(deck, velocities, seeds, out_root, np=1, lmp="lmp", mpirun="mpirun",
                  dry_run=False, force=False, analyze=True, verbose=True, echo=print,
-                 report_dir=None, command=None, reuse=False):
+                 report_dir=None, command=None, reuse=False, partial=False):
     """Run (what is missing of) a campaign, analyse each run and write the report.
 
     The runs go to ``out_root``/v<V>_s<seed>/, the report (:func:`dm2tools.report.build_report`)
     to ``report_dir`` (default ``out_root``/report); ``command`` is written at its top; with
-    ``reuse`` runs already analysed are not analysed again. Returns the planned runs. With
-    ``dry_run`` only prints the commands.
+    ``reuse`` runs already analysed are not analysed again; ``partial`` is the analysis's
+    ``--partial``. A run is done when its folder has ``complete.json``; an incomplete one is
+    resumed from its checkpoints (``-var resume yes``) or run again (``-var overwrite yes``),
+    as :func:`run_mode` says. Returns the planned runs. With ``dry_run`` only prints the
+    commands.
     """
-    runs = plan(deck, velocities, seeds, out_root, np, lmp, mpirun)
+    runs = plan(deck, velocities, seeds, out_root, np, lmp, mpirun, force)
     for r in runs:
-        state = "done, skipped" if r.done and not force else "to run"
-        echo(f"{r.shell(deck.cwd)}    # {state}")
+        echo(f"{r.shell(deck.cwd)}    # {r.state}")
     report_dir = Path(report_dir) if report_dir else Path(out_root) / "report"
     echo(f"[campaign] runs in {out_root}, report in {report_dir}")
     if dry_run:
@@ -115,7 +157,7 @@ def run_campaign(deck, velocities, seeds, out_root, np=1, lmp="lmp", mpirun="mpi
     if exe is None:
         raise FileNotFoundError(f"{lmp} is not on PATH: source env.sh first")
     for r in runs:
-        if r.done and not force:
+        if r.done:
             continue
         r.out.mkdir(parents=True, exist_ok=True)
         echo(f"[campaign] v = {r.v:g} m/s, seed {r.seed} -> {r.out}")
@@ -126,11 +168,15 @@ def run_campaign(deck, velocities, seeds, out_root, np=1, lmp="lmp", mpirun="mpi
             raise RuntimeError(f"{' '.join(r.cmd)} exited with {proc.returncode} (in "
                                f"{deck.cwd}); last lines of {r.out / 'screen.txt'}:\n"
                                + "\n".join(tail))
+        if not run_is_complete(r.out):
+            raise RuntimeError(f"{' '.join(r.cmd)} ended without writing "
+                               f"{r.out / 'complete.json'} (the deck writes it last, when the "
+                               f"run reached its end); see {r.out / 'screen.txt'}")
         r.done = True
     if analyze:
         from .cli import analyze_and_report
         analyze_and_report([r.out for r in runs], report_dir, verbose=verbose, echo=echo,
-                           command=command, reuse=reuse)
+                           command=command, reuse=reuse, partial=partial)
     return runs
 
 

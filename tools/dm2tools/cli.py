@@ -55,14 +55,36 @@ def _options(args):
     return opts
 
 
-def analyze_one(run_dir, names=None, figures=True, verbose=True, options=None, echo=print):
+def check_runs(runs, names=None, partial=False):
+    """Check every run folder first (:func:`dm2tools.rundir.inspect_run`), so that nothing is
+    written when one of them is refused: {run: RunCheck}, or RunRefused naming the problems
+    of every refused folder."""
+    from .pipeline import ANALYSES, checked
+    from .rundir import RunRefused, inspect_run
+
+    names = names or ANALYSES
+    checks, refused = {}, []
+    for r in runs:
+        try:
+            checks[str(r)] = checked(r, names, partial, inspect_run(r, names))
+        except RunRefused as err:
+            refused.append(str(err))
+    if refused:
+        raise RunRefused("\n".join(refused))
+    return checks
+
+
+def analyze_one(run_dir, names=None, figures=True, verbose=True, options=None, echo=print,
+                partial=False, check=None):
     """Analyse one run: metrics.json and the figures in <run>/analysis/. Returns
-    (metrics, {figure: path})."""
+    (metrics, {figure: path}). The folder is checked first (RunRefused, nothing written, on a
+    problem; with ``partial`` on problems of the incomplete kind only)."""
     from . import figures as figs
     from .pipeline import ANALYSES, analyze_run, write_metrics
 
     names = names or ANALYSES
-    analysis = analyze_run(run_dir, names, verbose=verbose, **(options or {}))
+    analysis = analyze_run(run_dir, names, verbose=verbose, partial=partial, check=check,
+                           **(options or {}))
     out = Path(run_dir) / "analysis"
     write_metrics(analysis.metrics, out / "metrics.json")
     made = figs.all_figures(analysis, out) if figures else {}
@@ -84,20 +106,31 @@ def default_report_dir(runs):
 
 
 def analyze_and_report(runs, out=None, names=None, figures=True, verbose=True, options=None,
-                       echo=print, command=None, reuse=False, detector=True):
+                       echo=print, command=None, reuse=False, detector=True, partial=False):
     """``dm2 analyze``: every run, then the report of all of them (``command``: the command
     line, written at the report's top). With ``reuse``, a run that already has
-    ``analysis/metrics.json`` is not analysed again (its metrics and figures are used)."""
+    ``analysis/metrics.json`` is not analysed again (its metrics and figures are used) unless
+    they are of another state of the folder (partial then, whole now). Every folder is
+    checked first (:func:`check_runs`): nothing is written when one is refused; ``partial``
+    goes on past problems of the incomplete kind, and the report's first line says so."""
     from .report import build_report, load_run_metrics
 
+    checks = check_runs(runs, names, partial)
     all_metrics, all_figs = [], {}
     for r in runs:
+        check = checks[str(r)]
+        old = None
         if reuse and (Path(r) / "analysis" / "metrics.json").is_file():
-            m = load_run_metrics(r)
+            old = load_run_metrics(r)
+            if old.get("problems", []) != [str(p) for p in check.problems]:
+                old = None                 # analysed in another state of the folder
+        if old is not None:
+            m = old
             f = {p.stem: str(p) for p in sorted((Path(r) / "analysis").glob("*.png"))}
             echo(f"[dm2] {r}: analysis/metrics.json reused")
         else:
-            m, f = analyze_one(r, names, figures, verbose, options, echo)
+            m, f = analyze_one(r, names, figures, verbose, options, echo, partial=partial,
+                               check=check)
         all_metrics.append(m)
         all_figs[m["run"]] = f
     out = Path(out) if out else default_report_dir(runs)
@@ -110,14 +143,25 @@ def analyze_and_report(runs, out=None, names=None, figures=True, verbose=True, o
 def cmd_analyze(args):
     names = args.only.split(",") if args.only else None
     analyze_and_report(args.runs, args.out, names, not args.no_figures, not args.quiet,
-                       _options(args), command=getattr(args, "command_line", None))
+                       _options(args), command=getattr(args, "command_line", None),
+                       partial=args.partial)
     return 0
 
 
 def cmd_report(args):
     from .report import build_report, load_run_metrics
+    from .rundir import RUN_JSON_NAME, RunRefused
 
+    # a run folder (with its run.json) is checked as dm2 analyze checks it; a folder that only
+    # holds analysis/metrics.json is reported from those metrics (their "partial" flag)
+    real = [r for r in args.runs if (Path(r) / RUN_JSON_NAME).is_file()]
+    check_runs(real, partial=args.partial)
     metrics = [load_run_metrics(r) for r in args.runs]
+    marked = [f"{r}: analysis/metrics.json is of a partial analysis ({'; '.join(m['problems'])})"
+              for r, m in zip(args.runs, metrics) if m.get("partial")]
+    if marked and not args.partial:
+        raise RunRefused("\n".join(marked) + "\n  (--partial reports them, marked "
+                                              "'PARTIAL RUN:'); nothing written")
     figs = {}
     for r, m in zip(args.runs, metrics):
         folder = Path(r) / "analysis"
@@ -140,17 +184,22 @@ def cmd_campaign(args):
     run_campaign(deck, args.velocities, seeds, runs.resolve(), np=args.np, lmp=args.lmp,
                  mpirun=args.mpirun, dry_run=args.dry_run, force=args.force,
                  analyze=not args.no_analyze, verbose=not args.quiet, report_dir=report,
-                 command=getattr(args, "command_line", None), reuse=args.reuse_analysis)
+                 command=getattr(args, "command_line", None), reuse=args.reuse_analysis,
+                 partial=args.partial)
     return 0
 
 
 def cmd_single(args):
     from . import figures as figs
-    from .pipeline import analyze_run, clean
+    from .pipeline import analyze_run, clean, partial_line
 
-    analysis = analyze_run(args.run, [args.command], verbose=not args.quiet, **_options(args))
+    analysis = analyze_run(args.run, [args.command], verbose=not args.quiet,
+                           partial=args.partial, **_options(args))
     m = analysis.metrics
     summary = {k: m[k] for k in (args.command, "reynolds", "breaks") if k in m}
+    if m.get("partial"):
+        print(partial_line(m["problems"]))
+        summary = {"partial": True, "problems": m["problems"], **summary}
     print(json.dumps(clean(summary), indent=2))
     out = Path(args.run) / "analysis"
     out.mkdir(parents=True, exist_ok=True)
@@ -176,8 +225,19 @@ def build_parser():
     ap.add_argument("--version", action="version", version=f"dm2tools {__version__}")
     sub = ap.add_subparsers(dest="command", metavar="command")
 
+    def partial(p):
+        p.add_argument("--partial", action="store_true",
+                       help="analyse a run folder that is incomplete (no complete.json, ends "
+                            "early, a file cut short or damaged from some point on): the whole "
+                            "frames there are; the report's first line says 'PARTIAL RUN:' and "
+                            "metrics.json \"partial\": true. Without it such a folder is "
+                            "refused and nothing is written. A run.json that is missing, "
+                            "invalid or lacks a key, or a dump inconsistent with it, is always "
+                            "refused")
+
     def common(p):
         p.add_argument("--quiet", action="store_true", help="no progress bar")
+        partial(p)
         p.add_argument("--time", type=float, default=None, metavar="NS",
                        help="time after impact (ns) of the snapshots (velocity field, vortex "
                             "zooms, three-grain distributions); default 14 ns below 170 m/s, "
@@ -209,6 +269,7 @@ def build_parser():
     p.add_argument("--out", help="folder of the report (default as for analyze)")
     p.add_argument("--no-detector-check", action="store_true",
                    help="leave out the vortex detector's check on synthetic fields")
+    partial(p)
     p.set_defaults(func=cmd_report)
 
     p = sub.add_parser("campaign", help="seeds x velocities with LAMMPS, then one report",
@@ -236,6 +297,7 @@ def build_parser():
     p.add_argument("--force", action="store_true", help="run again runs already complete")
     p.add_argument("--no-analyze", action="store_true", help="only run LAMMPS")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    partial(p)
     p.set_defaults(func=cmd_campaign)
 
     for name, (helptext, fig_names) in SINGLE.items():
@@ -270,7 +332,7 @@ def main(argv=None):
     args.command_line = command_line(argv)
     try:
         return args.func(args)
-    except (FileNotFoundError, ValueError, KeyError, RuntimeError) as err:
+    except (FileNotFoundError, ValueError, KeyError, RuntimeError, EOFError, OSError) as err:
         msg = err.args[0] if isinstance(err, KeyError) and err.args else err
         print(f"dm2 {args.command}: error: {msg}", file=sys.stderr)
         return 1

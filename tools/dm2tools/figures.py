@@ -21,6 +21,7 @@ from matplotlib.patches import Circle, Rectangle  # noqa: E402
 from scipy.spatial import cKDTree  # noqa: E402
 
 from .analysis.vortices import grid_velocity  # noqa: E402
+from .rundir import wrap_periodic  # noqa: E402
 
 UM, NS, GPA = 1e6, 1e9, 1e-9
 DPI = 130
@@ -334,7 +335,7 @@ def ejecta(analysis, folder):
     ax.set_aspect("equal")
     # candidate links
     idx = np.nonzero(shown)[0]
-    pts = np.column_stack([np.mod(x[idx], width), y[idx]])
+    pts = np.column_stack([wrap_periodic(x[idx], 0.0, width), y[idx]])   # [0, width)
     tree = cKDTree(pts, boxsize=[width, 1e9])
     pairs = tree.query_pairs(ej.rmax * UM, output_type="ndarray")
     a, b = pts[pairs[:, 0]], pts[pairs[:, 1]]

@@ -24,7 +24,7 @@ from .analysis.front import ShockFront
 from .analysis.stress import ShockStress
 from .analysis.vortices import Vortices
 from .hugoniot import grain_reynolds
-from .rundir import RunDir
+from .rundir import RunDir, RunRefused, inspect_run
 
 ANALYSES = ("front", "stress", "freesurface", "vortices", "distributions", "ejecta")
 
@@ -60,9 +60,36 @@ def build_analyses(run, names=ANALYSES, breaks=None, **options):
     return {name: makers[name]() for name in names}
 
 
-def analyze_run(path, names=ANALYSES, verbose=False, **options):
-    """Run the analyses ``names`` on the run directory ``path``; returns an :class:`Analysis`."""
-    run = path if isinstance(path, RunDir) else RunDir(path)
+def checked(path, names=ANALYSES, partial=False, check=None):
+    """The :class:`~dm2tools.rundir.RunCheck` of a run folder for the analyses ``names``
+    (``check``: one made already), or :class:`~dm2tools.rundir.RunRefused` listing its
+    problems: any problem without ``partial``, a problem not of the incomplete kind with it."""
+    check = check if check is not None else inspect_run(path, names)
+    if check.problems and not (partial and check.partial_ok):
+        raise RunRefused(check.message(partial))
+    return check
+
+
+def partial_line(problems):
+    """The first line of a partial analysis's output: ``PARTIAL RUN: <problem>; ...``."""
+    return "PARTIAL RUN: " + "; ".join(str(p) for p in problems)
+
+
+def analyze_run(path, names=ANALYSES, verbose=False, partial=False, check=None, **options):
+    """Run the analyses ``names`` on the run directory ``path``; returns an :class:`Analysis`.
+
+    The folder is checked first (:func:`dm2tools.rundir.check_run`): a problem raises
+    :class:`~dm2tools.rundir.RunRefused` before anything is read, unless ``partial`` and every
+    problem is of the incomplete kind; then the whole frames there are are analysed and the
+    metrics say ``"partial": true`` and list the ``problems``. ``check``: the folder's
+    :class:`~dm2tools.rundir.RunCheck` if made already.
+    """
+    names = list(names)
+    folder = path.path if isinstance(path, RunDir) else path
+    check = checked(folder, names, partial, check)
+    run = path if isinstance(path, RunDir) else RunDir(path, n_frames=check.n_frames)
+    if isinstance(path, RunDir) and check.n_frames is not None:
+        run.n_frames = check.n_frames
     notes = []
     breaks = None
     if run.has_breaks:
@@ -92,6 +119,10 @@ def analyze_run(path, names=ANALYSES, verbose=False, **options):
         x = np.array([where.get(int(g), np.nan) for g in surface.grains])
         surface.grain_x = x if np.isfinite(x).all() else None
     metrics = run_metrics(run, analyses, surface, breaks)
+    metrics["partial"] = bool(check.problems)
+    metrics["problems"] = [str(p) for p in check.problems]
+    if check.problems:
+        notes.insert(0, partial_line(check.problems))
     metrics["notes"] = notes
     return Analysis(run, analyses, metrics, surface, notes)
 
@@ -132,10 +163,13 @@ def run_metrics(run, analyses, surface, breaks):
     if surface is not None and np.isfinite(surface.du_p):
         eta = p.eta if p.eta else hug.grady_viscosity(hug.pressure(p.v))
         rho = hug.density(p.v)
+        dg = p.grain_diameter or p.PAPER_GRAIN_DIAMETER
         m["reynolds"] = {
             "rho": rho, "eta": eta, "eta_source": "run.json" if p.eta else "Grady k/p^2",
-            "grain_diameter": p.grain_diameter, "du_p": surface.du_p,
-            "re": grain_reynolds(rho, p.grain_diameter, surface.du_p, eta)}
+            "grain_diameter": dg, "du_p": surface.du_p,
+            "grain_diameter_source": ("run.json" if p.grain_diameter
+                                      else "the paper's 12 um (run.json has none)"),
+            "re": grain_reynolds(rho, dg, surface.du_p, eta)}
         ref = run.reference
         if ref.specimen.any():
             n_per_grain = np.bincount(np.unique(ref.mol[ref.specimen], return_inverse=True)[1])

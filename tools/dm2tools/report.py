@@ -797,6 +797,11 @@ def build_report(runs, out_dir, figures=None, command=None, detector=True):
                  f"free surface from {get(m, 'freesurface.source') or '—'}")
         for note in m.get("notes") or []:
             L.append(f"  - note: {note}")
+    partial = {m["run"]: m.get("problems", []) for m in runs if m.get("partial")}
+    if partial:
+        # the first line says that some runs are not whole (dm2 analyze --partial)
+        L = ["PARTIAL RUN: " + " | ".join(f"{_rel(r)}: " + "; ".join(ps)
+                                          for r, ps in partial.items()), ""] + L
     report = out_dir / "report.md"
     report.write_text("\n".join(L) + "\n")
 
@@ -804,6 +809,7 @@ def build_report(runs, out_dir, figures=None, command=None, detector=True):
                     for label, path, _, _ in SUMMARY_ITEMS} for v, ms in groups.items()}
     metrics = {
         "command": cmd, "generated": now.isoformat(timespec="seconds"), "git": git,
+        "partial": bool(partial), "problems": partial,
         "runs": runs, "by_velocity": agg,
         "table": [{k: r[k] for k in ("id", "v", "quantity", "paper", "experiment", "project",
                                      "verdict", "reason")} for r in rows],

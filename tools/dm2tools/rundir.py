@@ -25,6 +25,7 @@ Heights in the analyses are measured from the impact end (:attr:`Reference.y_imp
 
 import gzip
 import json
+import zlib
 import warnings
 from dataclasses import dataclass, field, fields
 from functools import cached_property
@@ -55,63 +56,66 @@ class MissingRunFile(FileNotFoundError):
 # run.json
 
 
-_ALIASES = {
-    "v": ("v", "velocity", "impact_velocity", "v_impact"),
-    "dt": ("dt", "timestep", "time_step"),
-    "dump_every": ("dump_every", "dump_interval", "dump_steps", "ndump", "dump_n"),
-    "width": ("width", "lx", "specimen_width"),
-    "length": ("length", "ly", "specimen_length", "height"),
-    "y_wall": ("y_wall", "ywall", "wall_y", "wall"),
-    "n_elements": ("n_elements", "elements", "natoms", "n_atoms"),
-    "n_grains": ("n_grains", "grains"),
-    "rho0": ("rho0",),
-    "c0": ("c0",),
-    "s": ("s",),
-    "eta": ("eta", "cn", "C_n"),
-    "d": ("d", "diameter", "element_diameter"),
-    "rmax": ("rmax", "r_max"),
-    "mass": ("mass", "element_mass"),
-    "t_impact": ("t_impact", "impact_time"),
-    "seed": ("seed",),
-    "grain_diameter": ("grain_diameter", "grain_d", "dgrain"),
-}
+#: the keys of run.json every analysis needs (no defaults: each changes a number); the run
+#: folder check (:func:`check_run`) refuses a run.json without one of them
+REQUIRED_KEYS = ("v", "dt", "dump_every", "n_steps", "width", "y_wall", "d", "rho0", "c0", "s")
+#: keys needed by one part of the analysis only: ``fs_every`` the interval of fs_grains.txt
+#: (checked when the file is there and the free-surface analysis runs)
+FS_KEYS = ("fs_every",)
+#: keys read when present (optional: ``eta`` else Grady's k/p^2, said in the metrics;
+#: ``grain_diameter`` else the paper's 12 um, said in the metrics; ``rmax`` else 1.01 d, the
+#: decks' break distance; ``mass`` else rho0 (sqrt 3 / 2) d^2 per metre of depth, the decks'
+#: element mass; ``t_impact`` else 0, the step-0 frame of the impact decks)
+OPTIONAL_KEYS = ("fs_every", "checkpoint_every", "length", "y_top", "n_elements", "n_grains",
+                 "eta", "rmax", "mass", "t_impact", "seed", "grain_diameter")
 
 
 @dataclass
 class RunParams:
-    """Parameters of one impact run, from its ``run.json``.
+    """Parameters of one impact run, from its ``run.json`` (exact keys, top level; no
+    aliases, no defaults for what changes a number).
 
-    Keys (aliases in parentheses are accepted; nested objects are flattened one level):
-    ``v`` impact velocity, m/s (required; the specimen moves at -v, downwards, onto the wall);
-    ``dt`` time step, s (default 1e-11); ``dump_every`` dump interval in steps (default 50);
-    ``width``, ``length`` of the specimen, m; ``y_wall`` the wall position, m (specimen elements
-    start above it); ``n_elements``, ``n_grains``; copper's ``rho0``, ``c0``, ``s``; ``eta`` the
-    viscosity (= C_n, Pa s); ``d`` element diameter (default 1e-6 m); ``rmax`` the bond-break
-    distance (default 1.01 d); ``mass`` element mass (default rho0 (sqrt 3 / 2) d^2 x 1 m);
-    ``t_impact`` time of impact, s (default: the time of the dump's first frame, as the
-    impact decks start the motion there; a deck that continues a restart keeps its step
-    count); ``seed``; ``grain_diameter`` (default 12e-6 m).
+    Required (:data:`REQUIRED_KEYS`): ``v`` impact velocity, m/s (the specimen moves at -v,
+    downwards, onto the wall); ``dt`` time step, s; ``dump_every`` dump interval in steps;
+    ``n_steps`` the step the run ends at; ``width`` the periodic width of the specimen, m;
+    ``y_wall`` the wall position, m (specimen elements start above it); ``d`` element
+    diameter, m; copper's ``rho0``, ``c0``, ``s``.
+
+    Optional: ``fs_every`` the interval of fs_grains.txt (required when that file is
+    analysed); ``checkpoint_every``; ``length``, ``y_top``, ``n_elements``, ``n_grains``
+    (information); ``eta`` the viscosity (= C_n, Pa s; without it Grady's k/p^2, and the
+    metrics say so); ``rmax`` the bond-break distance (1.01 d, the decks'); ``mass`` element
+    mass (rho0 (sqrt 3 / 2) d^2 x 1 m, the decks'); ``t_impact`` time of impact, s (0: the
+    impact decks start the motion at step 0); ``seed``; ``grain_diameter`` (the Reynolds
+    number's; without it the paper's 12 um, and the metrics say so).
     """
 
     v: float
-    dt: float = 1e-11
-    dump_every: int = 50
-    width: float = None
+    dt: float
+    dump_every: int
+    width: float
+    y_wall: float
+    d: float
+    rho0: float
+    c0: float
+    s: float
+    n_steps: int = None
+    fs_every: int = None
+    checkpoint_every: int = None
     length: float = None
-    y_wall: float = None
+    y_top: float = None
     n_elements: int = None
     n_grains: int = None
-    rho0: float = 8930.0
-    c0: float = 3940.0
-    s: float = 1.489
     eta: float = None
-    d: float = 1e-6
     rmax: float = None
     mass: float = None
     t_impact: float = None
     seed: int = None
-    grain_diameter: float = 12e-6
+    grain_diameter: float = None
     raw: dict = field(default_factory=dict, repr=False)
+
+    #: the Reynolds number's grain diameter when run.json has none (the paper's 12 um)
+    PAPER_GRAIN_DIAMETER = 12e-6
 
     def __post_init__(self):
         if self.rmax is None:
@@ -121,7 +125,7 @@ class RunParams:
 
     @property
     def impact_time(self):
-        """``t_impact``, 0 until the dump's first step is known (see :class:`RunDir`)."""
+        """``t_impact``, else 0 (the impact decks' first frame, step 0)."""
         return self.t_impact or 0.0
 
     @property
@@ -133,27 +137,32 @@ class RunParams:
         """Time between dump frames, s."""
         return self.dt * self.dump_every
 
+    @staticmethod
+    def missing_keys(data, keys=REQUIRED_KEYS):
+        """The keys of ``keys`` that ``data`` (run.json's object) lacks or has as null."""
+        return [k for k in keys if data.get(k) is None]
+
     @classmethod
-    def from_dict(cls, data, source="run.json"):
-        flat = {}
-        for key, value in data.items():
-            if isinstance(value, dict):
-                flat.update(value)
-            else:
-                flat[key] = value
-        kwargs = {}
-        lowered = {k.lower(): v for k, v in flat.items()}
-        for name, aliases in _ALIASES.items():
-            for alias in aliases:
-                if alias.lower() in lowered and lowered[alias.lower()] is not None:
-                    kwargs[name] = lowered[alias.lower()]
-                    break
-        if "v" not in kwargs:
+    def from_dict(cls, data, source="run.json", required=REQUIRED_KEYS):
+        if not isinstance(data, dict):
+            raise ValueError(f"{source} is not a JSON object")
+        if "v" not in data or data["v"] is None:
             raise ValueError(f"{source} has no impact velocity (key 'v', m/s): keys are "
-                             f"{sorted(flat)}")
-        types = {f.name: f.type for f in fields(cls)}
-        for name, value in kwargs.items():
-            kwargs[name] = int(value) if types[name] is int else float(value)
+                             f"{sorted(data)}")
+        missing = cls.missing_keys(data, [k for k in required if k != "n_steps"])
+        if missing:
+            raise ValueError(f"{source} lacks the key(s) {', '.join(missing)} (no defaults: "
+                             "each changes the numbers of the analysis)")
+        types = {f.name: f.type for f in fields(cls) if f.name != "raw"}
+        kwargs = {}
+        for name, typ in types.items():
+            value = data.get(name)
+            if value is None:
+                continue
+            try:
+                kwargs[name] = int(value) if typ is int else float(value)
+            except (TypeError, ValueError):
+                raise ValueError(f"{source}: '{name}' is {value!r}, not a number") from None
         kwargs["v"] = abs(kwargs["v"])
         return cls(raw=dict(data), **kwargs)
 
@@ -169,6 +178,14 @@ class RunParams:
             except json.JSONDecodeError as err:
                 raise ValueError(f"{path} is not valid JSON: {err}") from None
         return cls.from_dict(data, source=str(path))
+
+
+def wrap_periodic(x, x0, width):
+    """x - x0 mapped into [0, width): ``np.mod`` less its round-off (an element a hair
+    below x0, e.g. x - x0 = -2.5e-22 m, gives mod = width exactly in floating point, which
+    cKDTree's periodic box refuses): values equal to width (or beyond) become 0."""
+    w = np.mod(np.asarray(x, dtype=np.float64) - x0, width)
+    return np.where(w >= width, 0.0, w)
 
 
 # --------------------------------------------------------------------------------------------
@@ -279,48 +296,131 @@ ANALYSIS_COLUMNS = ("mol", "press", "sxx", "syy")
 _TIMESTEP = b"ITEM: TIMESTEP"
 
 
-def _dump_chunks(path, size=1 << 24):
-    """The dump's text in blocks of whole frames (bytes, each starting at ``ITEM: TIMESTEP``)."""
+#: what reading a damaged file raises: a gzip stream cut short (EOFError), corrupt deflate
+#: data (zlib.error), a bad gzip header or CRC (gzip.BadGzipFile, an OSError)
+READ_ERRORS = (EOFError, zlib.error, OSError)
+
+
+class DamagedFile(ValueError):
+    """A run file cannot be read to its end (truncated or corrupt); the message names it."""
+
+
+def _read_error(path, err):
+    what = ("the gzip stream ends before its end marker (a truncated file: the run was "
+            "killed, or the copy cut short)" if isinstance(err, EOFError)
+            else f"corrupt data ({type(err).__name__}: {err})")
+    return f"{path}: {what}"
+
+
+def _raw_blocks(path, size):
+    """The decompressed bytes of a file in blocks; a read error raises :class:`DamagedFile`
+    after the blocks read before it (small blocks: little is lost before the damage)."""
     opener = gzip.open if str(path).endswith(".gz") else open
-    with opener(path, "rb") as f:
-        tail = b""
+    try:
+        with opener(path, "rb") as f:
+            while True:
+                block = f.read(size)
+                if not block:
+                    return
+                yield block
+    except READ_ERRORS as err:
+        if isinstance(err, FileNotFoundError):
+            raise
+        raise DamagedFile(_read_error(path, err)) from None
+
+
+def _dump_chunks(path, size=1 << 16):
+    """The dump's text frame by frame (bytes, each starting at ``ITEM: TIMESTEP``; the last
+    one as far as the file goes). A read error raises :class:`DamagedFile` after the frames
+    before it (whole: the next frame's header was read)."""
+    buf = bytearray()
+    searched = 0
+    for block in _raw_blocks(path, size):
+        buf += block
         while True:
-            block = f.read(size)
-            if not block:
+            cut = buf.find(_TIMESTEP, max(1, searched - len(_TIMESTEP)))
+            if cut < 0:
+                searched = len(buf)
                 break
-            data = tail + block
-            cut = data.rfind(_TIMESTEP)
-            if cut <= 0:
-                tail = data
-                continue
-            yield data[:cut]
-            tail = data[cut:]
-        if tail:
-            yield tail
+            yield bytes(buf[:cut])
+            del buf[:cut]
+            searched = 1
+    if buf:
+        yield bytes(buf)
 
 
-def iter_dump_frames(path):
+def _frame_header(path, frame):
+    """(step, n, bounds (3, 2), column names, body bytes) of one frame's text; ValueError
+    naming what is wrong when it is not a whole LAMMPS custom dump frame."""
+    lines = frame.split(b"\n", 9)
+    if (len(lines) < 10 or not lines[0].startswith(_TIMESTEP)
+            or not lines[2].startswith(b"ITEM: NUMBER OF ATOMS")
+            or not lines[4].startswith(b"ITEM: BOX BOUNDS")
+            or not lines[8].startswith(b"ITEM: ATOMS")):
+        raise ValueError(f"{path}: a frame (after {len(frame)} bytes of it) is not a whole "
+                         f"LAMMPS custom dump frame (header {lines[:9]!r})")
+    try:
+        step, n = int(lines[1]), int(lines[3])
+        bounds = np.array([[float(w) for w in lines[k].split()[:2]] for k in (5, 6, 7)])
+    except ValueError:
+        raise ValueError(f"{path}: a frame header is not a LAMMPS dump header "
+                         f"({lines[:9]!r})") from None
+    return step, n, bounds, lines[8].decode(errors="replace").split()[2:], lines[9]
+
+
+def iter_dump_frames(path, n_frames=None):
     """Each frame of a LAMMPS custom dump as (step, bounds (3, 2) float64, column names,
-    table (n, ncol) float64), in file order: one sequential pass, numpy's text parser."""
+    table (n, ncol) float64), in file order: one sequential pass, numpy's text parser.
+    ``n_frames``: stop after that many (the whole frames before a damage, see
+    :func:`scan_dump`)."""
+    if n_frames is not None and n_frames <= 0:
+        return
+    k = 0
     for chunk in _dump_chunks(path):
-        start = chunk.find(_TIMESTEP)
-        while start >= 0:
-            nxt = chunk.find(_TIMESTEP, start + 1)
-            frame = chunk[start: nxt if nxt >= 0 else len(chunk)]
-            start = nxt
-            lines = frame.split(b"\n", 9)
-            if len(lines) < 10 or not lines[8].startswith(b"ITEM: ATOMS"):
-                raise ValueError(f"{path}: a frame is not a LAMMPS custom dump frame "
-                                 f"(header {lines[:9]!r})")
-            step = int(lines[1])
-            n = int(lines[3])
-            bounds = np.array([[float(w) for w in lines[k].split()[:2]] for k in (5, 6, 7)])
-            names = lines[8].decode().split()[2:]
-            table = np.fromstring(lines[9], dtype=np.float64, sep=" ")
-            if table.size != n * len(names):
-                raise ValueError(f"{path}: the frame of step {step} has {table.size} values, "
-                                 f"not {n} x {len(names)} (a truncated dump?)")
-            yield step, bounds, names, table.reshape(n, len(names))
+        step, n, bounds, names, body = _frame_header(path, chunk)
+        table = np.fromstring(body, dtype=np.float64, sep=" ")
+        if table.size != n * len(names):
+            raise ValueError(f"{path}: the frame of step {step} has {table.size} values, "
+                             f"not {n} x {len(names)} (a truncated dump?)")
+        yield step, bounds, names, table.reshape(n, len(names))
+        k += 1
+        if n_frames is not None and k >= n_frames:
+            return
+
+
+@dataclass
+class DumpScan:
+    """What :func:`scan_dump` found: ``steps`` and ``atoms`` (the number of elements) of the
+    whole frames, in file order, up to ``damage`` (None, or what stopped the reading: a read
+    error, a frame cut short, a frame of the wrong number of atom lines)."""
+
+    path: Path
+    steps: list
+    atoms: list
+    damage: str = None
+
+
+def scan_dump(path):
+    """Read a dump's frame headers and count each frame's atom lines (the whole file is
+    decompressed, nothing parsed but the headers); stops at the first damage."""
+    path = Path(path)
+    steps, atoms = [], []
+    try:
+        for chunk in _dump_chunks(path):
+            step, n, _, _, body = _frame_header(path, chunk)
+            lines = body.count(b"\n") + (1 if body and not body.endswith(b"\n") else 0)
+            if lines != n:
+                return DumpScan(path, steps, atoms,
+                                f"{path}: the frame of step {step} has {lines} atom lines, "
+                                f"not {n} (ITEM: NUMBER OF ATOMS)"
+                                + (" (the file ends there: cut short)" if lines < n else ""))
+            steps.append(step)
+            atoms.append(n)
+    except DamagedFile as err:
+        return DumpScan(path, steps, atoms, str(err))
+    except ValueError as err:
+        return DumpScan(path, steps, atoms, str(err))
+    return DumpScan(path, steps, atoms)
 
 
 class FrameStore:
@@ -339,16 +439,19 @@ class FrameStore:
     :class:`Frame`), ``store.reference(params)``. With ``lazy=True`` only the first frame is
     read (enough for the reference state) until :meth:`load` reads the others, calling
     ``on_frame(i)`` after each (so work on the frames can start while the file is read).
+    ``n_frames``: read that many frames only (the whole frames before a damaged part, which
+    :func:`check_run` found).
     """
 
-    def __init__(self, path, columns=ANALYSIS_COLUMNS, lazy=False):
+    def __init__(self, path, columns=ANALYSIS_COLUMNS, lazy=False, n_frames=None):
         self.path = Path(path)
         self.columns = columns
         self._steps, self.origins, self.lengths = [], [], []
         self.pos, self.vel = [], []
         self.data = []
         self.ids = None
-        self._frames = iter_dump_frames(self.path)
+        # n_frames: the whole frames before a damage (a partial analysis, see check_run)
+        self._frames = iter_dump_frames(self.path, n_frames)
         if not self._add(next(self._frames, None)):
             raise ValueError(f"{self.path} has no frame")
         if not lazy:
@@ -506,8 +609,8 @@ class Reference:
         return self.y_top - self.y_impact
 
     def wrap_x(self, x):
-        """x mapped into [0, width) relative to the box's left edge."""
-        return np.mod(x - self.x0, self.width)
+        """x mapped into [0, width) relative to the box's left edge (:func:`wrap_periodic`)."""
+        return wrap_periodic(x, self.x0, self.width)
 
     def index_of(self, ids):
         """Row indices of element ids (KeyError for unknown ones)."""
@@ -528,13 +631,13 @@ class Reference:
         # the wall is what starts at or below y_wall (its top row is at y_wall in the impact
         # decks: a quarter element of tolerance for the float32 positions) and is at rest;
         # what moves with the specimen (vy < -v/2) is the specimen wherever it starts
-        y_wall = params.y_wall if params.y_wall is not None else pos[:, 1].min() - params.d
+        y_wall = params.y_wall
         specimen = (pos[:, 1] > y_wall + 0.25 * params.d) | (frame.vel[:, 1] < -0.5 * params.v)
         if not specimen.any():
             raise ValueError(f"no element starts above y_wall = {y_wall:g} m")
         y_impact = pos[specimen, 1].min() - 0.5 * params.d
         x0, x1 = frame.box[0], frame.box[1]
-        width = params.width if params.width else x1 - x0
+        width = params.width
         y_top = pos[specimen, 1].max()
         column = column or params.d
         surface_depth = params.d if surface_depth is None else surface_depth
@@ -546,7 +649,7 @@ class Reference:
 def surface_mask(pos, specimen, x0, width, column, depth):
     """Elements within ``depth`` of the top of their column (columns ``column`` wide)."""
     ncol = max(1, int(round(width / column)))
-    ci = (np.floor(np.mod(pos[:, 0] - x0, width) / width * ncol).astype(np.int64)) % ncol
+    ci = (np.floor(wrap_periodic(pos[:, 0], x0, width) / width * ncol).astype(np.int64)) % ncol
     top = np.full(ncol, -np.inf)
     np.maximum.at(top, ci[specimen], pos[specimen, 1])
     return specimen & (pos[:, 1] >= top[ci] - depth)
@@ -571,6 +674,34 @@ class GrainHistories:
     column: str
 
 
+def _fs_blocks(path):
+    """(column names, [(step, rows (n, ncol))], damage): the whole blocks of a chunk file,
+    up to the first that is cut short or not numbers (``damage`` says which, else None)."""
+    names = None
+    blocks = []
+    with open(path, errors="replace") as f:
+        lines = iter(f)
+        for line in lines:
+            if line.startswith("#"):
+                words = line[1:].split()
+                if words and words[0].lower() in ("chunk", "row"):
+                    names = words
+                continue
+            head = line.split()
+            if not head:
+                continue
+            try:
+                step, nrows = int(float(head[0])), int(float(head[1]))
+                rows = [next(lines).split() for _ in range(nrows)]
+                table = np.array(rows, dtype=np.float64).reshape(nrows, -1)
+            except (ValueError, IndexError, StopIteration):
+                last = f"step {blocks[-1][0]}" if blocks else "none"
+                return names, blocks, (f"{path}: a block is cut short or not numbers after "
+                                       f"the last whole one ({last})")
+            blocks.append((step, table))
+    return names, blocks, None
+
+
 def read_fs_grains(path):
     """Read ``fs_grains.txt``: per free-surface grain mean y-velocity vs time.
 
@@ -585,22 +716,7 @@ def read_fs_grains(path):
     if not path.is_file():
         raise MissingRunFile(f"{path} is missing: it holds the free-surface grain velocities "
                              "(fix ave/chunk); without it the dump is used instead")
-    names = None
-    blocks = []
-    with open(path) as f:
-        lines = iter(f)
-        for line in lines:
-            if line.startswith("#"):
-                words = line[1:].split()
-                if words and words[0].lower() in ("chunk", "row"):
-                    names = words
-                continue
-            head = line.split()
-            if not head:
-                continue
-            step, nrows = int(float(head[0])), int(float(head[1]))
-            rows = [next(lines).split() for _ in range(nrows)]
-            blocks.append((step, np.array(rows, dtype=np.float64).reshape(nrows, -1)))
+    names, blocks, _ = _fs_blocks(path)
     if not blocks:
         raise ValueError(f"{path} has no data block")
     ncols = blocks[0][1].shape[1]
@@ -625,6 +741,39 @@ def read_fs_grains(path):
 BREAK_COLUMNS = ("time", "id1", "id2", "x", "y", "z", "gb", "kind")
 
 
+def _break_blocks(path):
+    """(header, rows, row steps, block steps, damage) of a ``dump local`` file: its whole
+    blocks, up to the first cut short or garbled (``damage`` says where, else None)."""
+    opener = gzip.open if Path(path).suffix == ".gz" else open
+    rows, steps, blocks = [], [], []
+    header = None
+    try:
+        with opener(path, "rt", errors="replace") as f:
+            lines = iter(f)
+            step, n = None, None
+            for line in lines:
+                if line.startswith("ITEM: TIMESTEP"):
+                    step = int(next(lines))
+                elif line.startswith("ITEM: NUMBER OF ENTRIES"):
+                    n = int(next(lines))
+                elif line.startswith("ITEM: ENTRIES"):
+                    names = line.split()[2:]
+                    block = [next(lines).split() for _ in range(n)]
+                    if any(len(b) != len(names) for b in block):
+                        raise ValueError("a row of the wrong length")
+                    header = names
+                    rows.extend(block)
+                    steps.extend([step] * n)
+                    blocks.append(step)
+    except (ValueError, TypeError, StopIteration) + READ_ERRORS as err:
+        if isinstance(err, FileNotFoundError):
+            raise
+        last = f"step {blocks[-1]}" if blocks else "none"
+        return header, rows, steps, blocks, (f"{path}: a block is cut short or garbled after "
+                                             f"the last whole one ({last})")
+    return header, rows, steps, blocks, None
+
+
 def read_breaks(path):
     """Read ``breaks.dump`` (``dump local`` of ``compute dm2/break/local``).
 
@@ -637,21 +786,7 @@ def read_breaks(path):
         raise MissingRunFile(f"{path} is missing: it holds the broken links (dump local of "
                              "compute dm2/break/local), needed for R11-R12")
     opener = gzip.open if path.suffix == ".gz" else open
-    rows, steps = [], []
-    header = None
-    with opener(path, "rt") as f:
-        lines = iter(f)
-        step = 0
-        for line in lines:
-            if line.startswith("ITEM: TIMESTEP"):
-                step = int(next(lines))
-            elif line.startswith("ITEM: NUMBER OF ENTRIES"):
-                n = int(next(lines))
-            elif line.startswith("ITEM: ENTRIES"):
-                header = line.split()[2:]
-                block = [next(lines).split() for _ in range(n)]
-                rows.extend(block)
-                steps.extend([step] * n)
+    header, rows, steps, _, _ = _break_blocks(path)
     if header is None:
         raise ValueError(f"{path} is not a LAMMPS dump local file (no 'ITEM: ENTRIES' line)")
     arr = np.array(rows, dtype=np.float64).reshape(len(rows), len(header))
@@ -676,8 +811,11 @@ def read_breaks(path):
 class RunDir:
     """One impact run directory: parameters, dump Universe, reference state, optional files."""
 
-    def __init__(self, path):
+    def __init__(self, path, n_frames=None):
         self.path = Path(path)
+        #: read only the first n_frames frames of the dump (None: all); a partial analysis
+        #: sets it to the whole frames before a damage (see :func:`check_run`)
+        self.n_frames = n_frames
         if not self.path.is_dir():
             raise MissingRunFile(f"{self.path} is not a directory (expected a run directory "
                                  "such as out/impact_89 with run.json and dump.lammpstrj.gz)")
@@ -709,13 +847,14 @@ class RunDir:
         """All frames of the dump in memory (:class:`FrameStore`, read once on first use);
         what :func:`dm2tools.pipeline.analyze_run` and the figures use. (The pipeline opens it
         with :meth:`open_frames` and reads the rest while the vortex search starts.)"""
-        return FrameStore(self.dump_path)
+        return FrameStore(self.dump_path, n_frames=self.n_frames)
 
     def open_frames(self):
         """:attr:`frames` with only its first frame read (``FrameStore(lazy=True)``): call its
         ``load()`` before using more."""
         if not self.has_frames:
-            self.__dict__["frames"] = FrameStore(self.dump_path, lazy=True)
+            self.__dict__["frames"] = FrameStore(self.dump_path, lazy=True,
+                                                 n_frames=self.n_frames)
         return self.frames
 
     @property
@@ -783,3 +922,266 @@ def reference_state(universe, params, **kwargs):
     ref = Reference.from_frame(frame, params, universe.atoms.ids, **kwargs)
     traj[current]
     return ref
+
+
+# --------------------------------------------------------------------------------------------
+# the run-folder check
+
+COMPLETE_NAME = "complete.json"
+ENERGY_NAME = "energy.txt"
+ALL_ANALYSES = ("front", "stress", "freesurface", "vortices", "distributions", "ejecta")
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One thing wrong with a run folder: the ``file`` it is in and what is wrong (``text``).
+
+    ``partial``: of the incomplete kind (the run stopped early, or a file is cut short or
+    damaged from some point on): ``--partial`` analyses what comes before it. Other problems
+    (run.json, frames inconsistent with it, a dump of another run) always refuse.
+    """
+
+    file: str
+    text: str
+    partial: bool = False
+
+    def __str__(self):
+        return f"{self.file}: {self.text}"
+
+
+@dataclass
+class RunCheck:
+    """What :func:`inspect_run` found: ``problems`` (a list of :class:`Problem`), ``params``
+    (:class:`RunParams`, None when run.json is unusable), ``n_frames`` the whole frames of the
+    dump that a partial analysis reads (None: all)."""
+
+    path: Path
+    problems: list
+    params: RunParams = None
+    n_frames: int = None
+
+    @property
+    def ok(self):
+        return not self.problems
+
+    @property
+    def partial_ok(self):
+        """Every problem is of the incomplete kind (``--partial`` may go on)."""
+        return all(p.partial for p in self.problems)
+
+    def message(self, partial=False):
+        """The refusal: the folder and one line per problem."""
+        lines = [f"{self.path} is not a whole, consistent run folder; nothing written:"]
+        lines += [f"  - {p}" + ("" if p.partial else "  [--partial cannot go past this]")
+                  for p in self.problems]
+        if not partial and self.partial_ok:
+            lines.append("  (--partial analyses what there is and marks the report "
+                         "'PARTIAL RUN:')")
+        return "\n".join(lines)
+
+
+class RunRefused(ValueError):
+    """A run folder failed :func:`check_run`; the message lists the problems."""
+
+
+def last_multiple(n, every):
+    """The last multiple of ``every`` <= n (the last output step of a run of n steps)."""
+    return (n // every) * every
+
+
+def _check_steps(problems, file, steps, every, n_steps, what, damaged):
+    """Frames/blocks ``steps`` (whole ones, in file order) against 0, every, 2 every, ...,
+    last_multiple(n_steps, every). ``damaged``: the file stops early for a damage (reported
+    already); Returns nothing, appends to ``problems``."""
+    file = str(file)
+    if not steps:
+        if not damaged:
+            problems.append(Problem(file, f"no {what}"))
+        return
+    if steps[0] != 0:
+        problems.append(Problem(file, f"the first {what[:-1]} is at step {steps[0]}, not 0 "
+                                      "(the decks write one at step 0)"))
+    diffs = np.diff(np.asarray(steps, dtype=np.int64))
+    bad = np.nonzero(diffs != every)[0]
+    if len(bad):
+        if diffs[0] > 0 and np.all(diffs == diffs[0]):
+            problems.append(Problem(file, f"{what} are {diffs[0]} steps apart but run.json says "
+                                          f"every {every} steps: the file and run.json are not "
+                                          "of the same run"))
+        else:
+            back = [k for k in bad if diffs[k] <= 0]
+            gaps = [k for k in bad if diffs[k] > 0 and diffs[k] % every == 0]
+            other = [k for k in bad if diffs[k] > 0 and diffs[k] % every != 0]
+            for k in back[:3]:
+                problems.append(Problem(file, f"step {steps[k + 1]} follows step {steps[k]}: "
+                                              f"duplicate or out-of-order {what}"))
+            for k in gaps[:3]:
+                problems.append(Problem(file, f"{what} missing between steps {steps[k]} and "
+                                              f"{steps[k + 1]} (every {every} steps expected)"))
+            for k in other[:3]:
+                problems.append(Problem(file, f"steps {steps[k]} -> {steps[k + 1]}: not "
+                                              f"{every} steps apart as run.json says"))
+            more = len(bad) - sum(min(3, len(x)) for x in (back, gaps, other))
+            if more > 0:
+                problems.append(Problem(file, f"and {more} more irregular {what[:-1]} steps"))
+    if n_steps is None:
+        return
+    end = last_multiple(n_steps, every)
+    if steps[-1] > end:
+        problems.append(Problem(file, f"the last {what[:-1]} is at step {steps[-1]}, beyond the "
+                                      f"run's end (run.json n_steps = {n_steps}): the file and "
+                                      "run.json are not of the same run"))
+    elif steps[-1] < end:
+        problems.append(Problem(file, f"ends at step {steps[-1]}, before the run's last "
+                                      f"{what[:-1]} at step {end} (n_steps = {n_steps})",
+                                partial=True))
+
+
+def _text_steps(path):
+    """First-column steps of a text table (``#`` comments skipped); (steps, damage)."""
+    steps = []
+    with open(path, errors="replace") as f:
+        for k, line in enumerate(f, start=1):
+            if line.startswith("#") or not line.strip():
+                continue
+            try:
+                steps.append(int(float(line.split()[0])))
+            except ValueError:
+                return steps, f"{path}: line {k} is not a row of numbers"
+    return steps, None
+
+
+def inspect_run(path, analyses=ALL_ANALYSES):
+    """Check a run folder for the analyses ``analyses``: a :class:`RunCheck`.
+
+    The checks: ``complete.json`` (the run reached its end: written last by the deck) with
+    ``last_step`` = run.json's ``n_steps``; ``run.json`` valid with every key of
+    :data:`REQUIRED_KEYS` (and ``fs_every`` when fs_grains.txt is analysed); the dump readable
+    to its end, every frame with its number of atom lines, frames at 0, dump_every,
+    2 dump_every, ... up to the last multiple of dump_every <= n_steps, no duplicate or missing
+    frame, one number of elements; ``breaks.dump`` (needed by the ejecta analysis),
+    ``fs_grains.txt`` and ``energy.txt`` (when there) readable and reaching the run's end.
+    """
+    path = Path(path)
+    problems = []
+    if not path.is_dir():
+        problems.append(Problem(str(path), "not a directory (expected a run folder with "
+                                           "run.json, dump.lammpstrj.gz, complete.json)"))
+        return RunCheck(path, problems)
+    analyses = tuple(analyses or ALL_ANALYSES)
+    rj = path / RUN_JSON_NAME
+    params = None
+    data = None
+    if not rj.is_file():
+        problems.append(Problem(str(rj), "missing: every run folder needs its run.json "
+                                         "(v, dt, dump_every, n_steps, width, y_wall, ...)"))
+    else:
+        try:
+            data = json.loads(rj.read_text(errors="replace"))
+        except json.JSONDecodeError as err:
+            problems.append(Problem(str(rj), f"not valid JSON ({err})"))
+        if data is not None and not isinstance(data, dict):
+            problems.append(Problem(str(rj), "not a JSON object"))
+            data = None
+    if data is not None:
+        need = list(REQUIRED_KEYS)
+        if "freesurface" in analyses and (path / FS_GRAINS_NAME).is_file():
+            need += list(FS_KEYS)
+        missing = RunParams.missing_keys(data, need)
+        if missing:
+            problems.append(Problem(str(rj), f"lacks the key(s) {', '.join(missing)} (no "
+                                             "defaults: each changes the numbers of the "
+                                             "analysis)"))
+        else:
+            try:
+                params = RunParams.from_dict(data, source=str(rj))
+            except ValueError as err:
+                problems.append(Problem(str(rj), str(err).replace(f"{rj} ", "", 1)))
+        for key in ("dump_every", "fs_every", "n_steps"):
+            value = getattr(params, key) if params is not None else None
+            if value is not None and (value < 0 or (value == 0 and key != "n_steps")):
+                problems.append(Problem(str(rj), f"'{key}' is {value}, not a positive number "
+                                                 "of steps"))
+                params = None
+    n_steps = params.n_steps if params is not None else None
+    # complete.json: the run reached its end
+    cj = path / COMPLETE_NAME
+    if not cj.is_file():
+        problems.append(Problem(str(cj), "missing: the run did not reach its end (killed, "
+                                         "failed, still running, or written before the "
+                                         "marker existed)", partial=True))
+    else:
+        try:
+            done = json.loads(cj.read_text(errors="replace"))
+            last = done.get("last_step") if isinstance(done, dict) else None
+        except json.JSONDecodeError as err:
+            done, last = None, None
+            problems.append(Problem(str(cj), f"not valid JSON ({err})", partial=True))
+        if done is not None:
+            if not isinstance(done, dict) or done.get("complete") is not True:
+                problems.append(Problem(str(cj), "does not say \"complete\": true",
+                                        partial=True))
+            elif not isinstance(last, int):
+                problems.append(Problem(str(cj), "has no integer last_step", partial=True))
+            elif n_steps is not None and last != n_steps:
+                problems.append(Problem(str(cj), f"last_step {last} is not run.json's n_steps "
+                                                 f"{n_steps}", partial=(last < n_steps)))
+    # the dump
+    dump = next((path / n for n in DUMP_NAMES if (path / n).is_file()), None)
+    n_frames = None
+    if dump is None:
+        problems.append(Problem(str(path / DUMP_NAMES[0]), "missing: the per-element dump every "
+                                                           "analysis reads"))
+    else:
+        scan = scan_dump(dump)
+        if scan.damage:
+            problems.append(Problem(str(dump), scan.damage.replace(f"{dump}: ", "", 1)
+                                    + f"; {len(scan.steps)} whole frames before it",
+                                    partial=bool(scan.steps)))
+            n_frames = len(scan.steps)
+        if scan.atoms and len(set(scan.atoms)) > 1:
+            k = next(i for i, n in enumerate(scan.atoms) if n != scan.atoms[0])
+            problems.append(Problem(str(dump), f"the number of elements changes from "
+                                               f"{scan.atoms[0]} to {scan.atoms[k]} at step "
+                                               f"{scan.steps[k]}"))
+        if params is not None:
+            _check_steps(problems, dump, scan.steps, params.dump_every, n_steps, "frames",
+                         bool(scan.damage))
+    # the other outputs
+    if params is not None:
+        br = path / BREAKS_NAME
+        if "ejecta" in analyses or br.is_file():
+            if not br.is_file():
+                problems.append(Problem(str(br), "missing: the broken links (dump local of "
+                                                 "compute dm2/break/local) that the ejecta "
+                                                 "analysis and R11-R12 need"))
+            else:
+                _, _, _, bsteps, damage = _break_blocks(br)
+                if damage:
+                    problems.append(Problem(str(br), damage.replace(f"{br}: ", "", 1),
+                                            partial=True))
+                _check_steps(problems, br, bsteps, params.dump_every, n_steps, "blocks",
+                             bool(damage))
+        fs = path / FS_GRAINS_NAME
+        if "freesurface" in analyses and fs.is_file() and params.fs_every:
+            _, blocks, damage = _fs_blocks(fs)
+            if damage:
+                problems.append(Problem(str(fs), damage.replace(f"{fs}: ", "", 1),
+                                        partial=True))
+            _check_steps(problems, fs, [b[0] for b in blocks], params.fs_every, n_steps,
+                         "blocks", bool(damage))
+        en = path / ENERGY_NAME
+        if en.is_file():
+            esteps, damage = _text_steps(en)
+            if damage:
+                problems.append(Problem(str(en), damage.replace(f"{en}: ", "", 1),
+                                        partial=True))
+            _check_steps(problems, en, esteps, params.dump_every, n_steps, "rows",
+                         bool(damage))
+    return RunCheck(path, problems, params, n_frames)
+
+
+def check_run(path, analyses=ALL_ANALYSES):
+    """The problems of a run folder (a list of :class:`Problem`, empty when it is whole and
+    consistent), for the analyses ``analyses``; see :func:`inspect_run`."""
+    return inspect_run(path, analyses).problems

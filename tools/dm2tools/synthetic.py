@@ -7,7 +7,8 @@ columns, ``run.json``, ``fs_grains.txt``, ``breaks.dump``), so the readers are e
 * :func:`voronoi_grains` — grain (molecule) ids from random seeds, periodic in x;
 * :func:`lamb_oseen_field` — Lamb-Oseen vortices of known centre and core radius in a uniform
   flow;
-* :func:`write_dump`, :func:`write_run_json`, :func:`write_fs_grains`, :func:`write_breaks`;
+* :func:`write_dump`, :func:`write_run_json`, :func:`write_fs_grains`, :func:`write_breaks`,
+  :func:`write_complete` (the ``complete.json`` marker of a run that reached its end);
 * :func:`step_front_run` — a plane-ish step front moving at a known U_s;
 * :func:`demo_run` — a synthetic polycrystal run with a front, vortices, free-surface grains of
   known spread and ejecta (no stress columns), with its known answers;
@@ -117,8 +118,34 @@ def write_fs_grains(path, steps, grains, vy, counts=None):
                 f.write(f"  {k} {g} {c} {val:.9g}\n")
 
 
-def write_breaks(path, events, box=(0, 1, 0, 1)):
-    """Write a ``dump local`` of broken links: events (step, dict of BREAK_COLUMNS arrays)."""
+#: copper and the 1 um elements, the run.json keys every analysis needs besides v, dt,
+#: dump_every, n_steps, width and y_wall (see dm2tools.rundir.REQUIRED_KEYS)
+COPPER = {"d": D, "rho0": 8930.0, "c0": 3940.0, "s": 1.489}
+
+
+def write_complete(path, last_step, resumed=0, wall_time_s=0.0):
+    """Write the ``complete.json`` marker the impact decks write last (via a .tmp file renamed,
+    as they do): the run reached step ``last_step`` (= run.json's n_steps)."""
+    path = Path(path)
+    folder = path if path.is_dir() else path.parent
+    tmp = folder / "complete.json.tmp"
+    tmp.write_text(json.dumps({"complete": True, "last_step": int(last_step),
+                               "resumed": int(resumed), "wall_time_s": float(wall_time_s)})
+                   + "\n")
+    tmp.replace(folder / "complete.json")
+
+
+def write_breaks(path, events, box=(0, 1, 0, 1), every=None, n_steps=None):
+    """Write a ``dump local`` of broken links: events (step, dict of BREAK_COLUMNS arrays).
+
+    With ``every`` and ``n_steps``, a block (empty unless in ``events``) at every multiple of
+    ``every`` up to n_steps, as LAMMPS writes them."""
+    if every is not None and n_steps is not None:
+        given = dict(events)
+        events = [(st, given.get(st)) for st in range(0, n_steps + 1, every)]
+        extra = sorted(set(given) - {st for st, _ in events})
+        if extra:
+            raise ValueError(f"break steps {extra} are not multiples of {every} <= {n_steps}")
     with open(path, "w") as f:
         for step, ev in events:
             n = len(ev["time"]) if ev else 0
@@ -161,8 +188,11 @@ def step_front_run(path, v=89.0, us=4000.0, nx=24, ny=30, wobble=3e-6, wavelengt
         frames.append((step, {"x": pos[:, 0], "y": pos[:, 1], "vx": vel[:, 0],
                               "vy": vel[:, 1], "press": np.zeros(len(pos))}))
     write_dump(path / "dump.lammpstrj.gz", frames, (0, width, -1e-9, pos[:, 1].max() + 1e-9))
-    write_run_json(path / "run.json", v=v, dt=dt, dump_every=every, width=width,
-                   length=float(pos[:, 1].max()), y_wall=y_wall, n_elements=len(pos))
+    n_steps = (nframes - 1) * every
+    write_run_json(path / "run.json", v=v, dt=dt, dump_every=every, n_steps=n_steps,
+                   width=width, length=float(pos[:, 1].max()), y_wall=y_wall,
+                   n_elements=len(pos), **COPPER)
+    write_complete(path, n_steps)
     return path
 
 
@@ -266,11 +296,13 @@ def demo_run(path, v=89.0, us=4000.0, nx=48, ny=40, n_grains=40, sigma_fs=6.0, n
     columns = tuple(c for c in DUMP_COLUMNS if c not in STRESS_FREE)
     write_dump(path / "dump.lammpstrj.gz", frames, (0, width, pos0[:, 1].min() - 0.5e-6,
                                                      top + 5e-6), columns)
-    write_run_json(path / "run.json", v=v, seed=seed, dt=dt, dump_every=every, width=width,
-                   length=length, y_wall=float(y_wall), n_elements=int(spec.sum()),
-                   n_grains=n_grains, rho0=8930.0, c0=3940.0, s=1.489, eta=25.9)
+    n_steps = (nframes - 1) * every
+    write_run_json(path / "run.json", v=v, seed=seed, dt=dt, dump_every=every,
+                   n_steps=n_steps, fs_every=10, width=width, length=length,
+                   y_wall=float(y_wall), n_elements=int(spec.sum()), n_grains=n_grains,
+                   d=D, rho0=8930.0, c0=3940.0, s=1.489, eta=25.9)
     if write_fs:
-        fs_steps = np.arange(0, int(round(t_end / dt)) + 1, 10)
+        fs_steps = np.arange(0, n_steps + 1, 10)
         ts = fs_steps * dt
         vy_g = np.array([[2 * v * smooth_step((t - t_rise) / (0.5 * w_rise)) + dmap[g] * h(t)
                           for g in big] for t in ts]) - v
@@ -293,7 +325,8 @@ def demo_run(path, v=89.0, us=4000.0, nx=48, ny=40, n_grains=40, sigma_fs=6.0, n
                 ev["kind"].append(1)
     ev = {c: np.array(val) for c, val in ev.items()}
     step_ev = int(np.ceil((t_ej + 0.1e-9) / (dt * every))) * every
-    write_breaks(path / "breaks.dump", [(0, None), (step_ev, ev)])
+    write_breaks(path / "breaks.dump", [(step_ev, ev)], every=every, n_steps=n_steps)
+    write_complete(path, n_steps)
     t_med_rel = 0.0      # S(0) = 1/2: the mean crosses v at t_rise
     return {"shock_speed": us, "t_arrival": t_arr, "t_median": t_rise + t_med_rel,
             "du_fs": float(sigma_fs * h(t_rise)), "t_max_dispersion": t_h,
@@ -361,10 +394,14 @@ dump            d all custom 50 ${out}/dump.lammpstrj.gz id mol type x y z vx vy
                 c_pt c_s[1] c_s[2] c_s[3] c_s[4] c_s[5] c_a[1]
 dump_modify     d colname c_pt temp colname c_s[1] sxx colname c_s[2] sxy colname c_s[3] syx &
                 colname c_s[4] syy colname c_s[5] press colname c_a[1] links
-print           """{"v": ${v}, "seed": ${seed}, "dt": 1e-11, "dump_every": 50,
+print           """{"v": ${v}, "seed": ${seed}, "dt": 1e-11, "dump_every": 50, "fs_every": 10,
+ "n_steps": ${steps}, "checkpoint_every": 0, "d": 1e-06,
  "width": 2e-05, "length": 4.04e-05, "y_wall": 1.2e-06, "n_elements": 940, "n_grains": 16,
  "rho0": 8930, "c0": 3940, "s": 1.489, "eta": 25.9}""" file ${out}/run.json screen no
 timestep        1e-11
 thermo          500
 run             ${steps}
+print           """{"complete": true, "last_step": $(step), "resumed": 0, "wall_time_s": 0.0}""" &
+                file ${out}/complete.json.tmp screen no
+shell           mv ${out}/complete.json.tmp ${out}/complete.json
 '''

@@ -25,6 +25,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from ..rundir import wrap_periodic
+
 #: breaks closer than this are connected (m)
 CRACK_LINK = 1.5e-6
 #: a cluster at least this long is a crack (m)
@@ -45,7 +47,7 @@ def break_clusters(x, y, width, x0=0.0, link=CRACK_LINK):
     n = len(x)
     if n == 0:
         return np.zeros(0, dtype=np.int64), 0, np.zeros(0)
-    xw = np.mod(x - x0, width)
+    xw = wrap_periodic(x, x0, width)         # in [0, width), as cKDTree's box needs
     yy = y - y.min()
     tree = cKDTree(np.column_stack([xw, yy]), boxsize=[width, 2 * (yy.max() + 2 * link) + 1])
     pairs = tree.query_pairs(link, output_type="ndarray")

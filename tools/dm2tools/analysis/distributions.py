@@ -220,7 +220,7 @@ class GrainVelocityDistributions(Dm2Analysis):
             i = r.figure_frame
             uy = self._uy[i].astype(np.float64)
             length = r.relaxation_length
-            gd = self.params.grain_diameter
+            gd = self.params.grain_diameter or self.params.PAPER_GRAIN_DIAMETER
             targets = ({"A": 0.0, "B": 0.5 * length, "C": length} if np.isfinite(length)
                        else {"A": 0.0, "B": gd, "C": 3 * gd})
             dist = r.distance[i]

@@ -44,6 +44,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from .base import Dm2Analysis
+from ..rundir import wrap_periodic
 
 
 def detached(pos, x0, width, rmax, keep=None):
@@ -56,7 +57,7 @@ def detached(pos, x0, width, rmax, keep=None):
     keep = np.ones(n, dtype=bool) if keep is None else keep
     idx = np.nonzero(keep)[0]
     p = pos[idx].copy()
-    p[:, 0] = np.mod(p[:, 0] - x0, width)
+    p[:, 0] = wrap_periodic(p[:, 0], x0, width)      # in [0, width), as cKDTree needs
     p[:, 1] -= p[:, 1].min()
     ymax = p[:, 1].max() + 2 * rmax + 1e-12
     tree = cKDTree(p, boxsize=[width, 2 * ymax])

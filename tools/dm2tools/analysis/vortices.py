@@ -53,6 +53,7 @@ from scipy import ndimage
 from scipy.optimize import _minpack
 from scipy.optimize import linear_sum_assignment
 
+from ..rundir import wrap_periodic
 from .base import Dm2Analysis
 
 #: r of the largest circumferential velocity of a Lamb-Oseen vortex, in units of r_c
@@ -98,7 +99,7 @@ def grid_velocity(pos, vel, x0, width, y0, y1, h=0.5e-6, sigma=0.6e-6, min_fill=
     nx = max(1, int(round(width / h)))
     hx = width / nx
     ny = max(1, int(np.ceil((y1 - y0) / h)))
-    ix = np.floor(np.mod(pos[:, 0] - x0, width) / hx).astype(np.int64) % nx
+    ix = np.floor(wrap_periodic(pos[:, 0], x0, width) / hx).astype(np.int64) % nx
     iy = np.floor((pos[:, 1] - y0) / h).astype(np.int64)
     inside = (iy >= 0) & (iy < ny)
     flat = iy[inside] * nx + ix[inside]
