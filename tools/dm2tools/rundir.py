@@ -406,14 +406,19 @@ def scan_dump(path):
     path = Path(path)
     steps, atoms = [], []
     try:
-        for chunk in _dump_chunks(path):
+        chunks = _dump_chunks(path)
+        for chunk in chunks:
             step, n, _, _, body = _frame_header(path, chunk)
             lines = body.count(b"\n") + (1 if body and not body.endswith(b"\n") else 0)
             if lines != n:
+                try:
+                    last = next(chunks, None) is None
+                except DamagedFile:
+                    last = False
                 return DumpScan(path, steps, atoms,
                                 f"{path}: the frame of step {step} has {lines} atom lines, "
                                 f"not {n} (ITEM: NUMBER OF ATOMS)"
-                                + (" (the file ends there: cut short)" if lines < n else ""))
+                                + (" (the file ends there: cut short)" if last else ""))
             steps.append(step)
             atoms.append(n)
     except DamagedFile as err:
