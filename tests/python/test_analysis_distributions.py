@@ -18,7 +18,7 @@ from scipy import stats
 from dm2tools.analysis.distributions import (GrainVelocityDistributions, grain_moments,
                                              normality_k2, relaxation_length)
 from dm2tools.rundir import RunDir
-from dm2tools.synthetic import (COPPER, hex_lattice, voronoi_grains, write_dump,
+from dm2tools.synthetic import (MATERIAL_KEYS, hex_lattice, voronoi_grains, write_dump,
                                 write_run_json)
 
 N = 113
@@ -93,7 +93,7 @@ def relaxing_run(tmp_path_factory):
                                 "vy": u - v, "mol": mol}))
     write_dump(path / "dump.lammpstrj.gz", frames, (0, width, 0, pos[:, 1].max() + 1e-9))
     write_run_json(path / "run.json", v=v, dt=1e-11, dump_every=50, y_wall=-1e-6, width=width,
-                   **COPPER)
+                   **MATERIAL_KEYS)
     return path, l_true
 
 

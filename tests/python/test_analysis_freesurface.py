@@ -15,7 +15,7 @@ from dm2tools.analysis.freesurface import (FreeSurfaceVelocity, first_crossing,
                                            from_grain_histories, surface_dispersion)
 from dm2tools.hugoniot import COPPER, grain_reynolds
 from dm2tools.rundir import MissingRunFile, RunDir, RunParams, read_fs_grains
-from dm2tools.synthetic import demo_run, write_fs_grains
+from dm2tools.synthetic import MATERIAL_KEYS, demo_run, write_fs_grains
 
 V = 89.0
 T0, TH, SIGMA = 20e-9, 20.6e-9, 7.0     # TH inside the rise (10-90 %: T0 +- 1.1 ns)
@@ -65,7 +65,8 @@ def test_fs_grains_file_round_trip(tmp_path):
     assert list(hist.grains) == list(grains)             # the OrigID column, not the chunk
     assert hist.values.shape == (len(t), 12)
     assert hist.column == "vy"
-    s = from_grain_histories(hist, RunParams(v=V))
+    s = from_grain_histories(hist, RunParams(v=V, dt=1e-11, dump_every=50, width=48e-6,
+                                             y_wall=0.0, **MATERIAL_KEYS))
     assert s.du_fs == pytest.approx(SIGMA * h0, rel=0.01)
 
 

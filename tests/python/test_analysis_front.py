@@ -14,7 +14,7 @@ import pytest
 from dm2tools.analysis.front import ShockFront, column_fronts
 from dm2tools.analysis.stress import ShockStress
 from dm2tools.rundir import RunDir
-from dm2tools.synthetic import (COPPER, hex_lattice, step_front_run, write_dump,
+from dm2tools.synthetic import (MATERIAL_KEYS, hex_lattice, step_front_run, write_dump,
                                 write_run_json)
 
 
@@ -96,7 +96,7 @@ def stress_run(path, with_stress=True, p0=3.0e9, us=4000.0):
     write_dump(path / "dump.lammpstrj.gz", frames, (0, 24e-6, 0, pos[:, 1].max() + 1e-9),
                columns)
     write_run_json(path / "run.json", v=89.0, dt=1e-11, dump_every=50, y_wall=-1e-6,
-                   width=24e-6, **COPPER)
+                   width=24e-6, **MATERIAL_KEYS)
     return RunDir(path)
 
 

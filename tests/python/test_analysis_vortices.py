@@ -15,7 +15,7 @@ import pytest
 from dm2tools.analysis.vortices import (LAMB_OSEEN_RMAX, Vortices, find_vortices,
                                         gamma_fields, grid_velocity, track_vortices)
 from dm2tools.rundir import RunDir
-from dm2tools.synthetic import (COPPER, hex_lattice, lamb_oseen_field, voronoi_grains,
+from dm2tools.synthetic import (MATERIAL_KEYS, hex_lattice, lamb_oseen_field, voronoi_grains,
                                 write_dump, write_run_json)
 
 WIDTH = 60e-6
@@ -119,7 +119,7 @@ def vortex_run(tmp_path_factory):
                                 "vy": vel[:, 1], "mol": mol}))
     write_dump(path / "dump.lammpstrj.gz", frames, (0, WIDTH, -0.5e-6, pos[:, 1].max() + 1e-6))
     write_run_json(path / "run.json", v=89.0, dt=1e-11, dump_every=50, width=WIDTH,
-                   y_wall=-1.0e-6, **COPPER)
+                   y_wall=-1.0e-6, **MATERIAL_KEYS)
     return path
 
 

@@ -229,13 +229,38 @@ def test_truncated_gzip(run, capsys):
 
 
 def test_corrupt_gzip_bytes(run, capsys):
+    """Garbage in the middle of the compressed stream: refused, the dump named; --partial
+    analyses the whole frames before the garbage."""
     raw = bytearray((run / DUMP).read_bytes())
     mid = len(raw) // 2
     raw[mid: mid + 64] = bytes(range(64))
     (run / DUMP).write_bytes(bytes(raw))
     err = refused(capsys, run)
-    assert f"{run / DUMP}: corrupt data (" in err or f"{run / DUMP}: the frame of step" in err \
-        or f"{run / DUMP}: a frame" in err
+    assert f"{run / DUMP}: the frame of step 1450 has " in err
+    assert "whole frames before it" in err
+    assert inspect_run(run).n_frames == 29
+    rc, out, err = dm2(capsys, "analyze", run, "--quiet", "--no-figures", "--partial")
+    assert rc == 0, err
+    assert read_json(run / "analysis" / "metrics.json")["partial"] is True
+
+
+def test_corrupt_gzip_crc(run, capsys):
+    """A wrong CRC in the gzip trailer (every frame decompresses, the check fails at the end):
+    zlib's error named with the file; the frames before the last are whole."""
+    raw = bytearray((run / DUMP).read_bytes())
+    raw[-8:-4] = bytes(b ^ 0xFF for b in raw[-8:-4])
+    (run / DUMP).write_bytes(bytes(raw))
+    err = refused(capsys, run)
+    assert f"{run / DUMP}: corrupt data (BadGzipFile: CRC check failed" in err
+    assert inspect_run(run).n_frames == 60
+
+
+def test_not_a_gzip_file(run, capsys):
+    raw = bytearray((run / DUMP).read_bytes())
+    raw[:4] = b"junk"
+    (run / DUMP).write_bytes(bytes(raw))
+    err = refused(capsys, run, "--partial")           # nothing readable: --partial refuses
+    assert f"{run / DUMP}: corrupt data (BadGzipFile: Not a gzipped file" in err
 
 
 def test_no_traceback_through_python_m(run):

@@ -9,7 +9,10 @@
                                                      one analysis, its summary and figures
     dm2 calibrate ...                                the Hugoniot calibration (issue 5)
 
-Run ``dm2 <command> --help`` for the options. Each run's figures and its ``metrics.json`` go
+Every command that analyses first checks the run folders (dm2tools.rundir.check_run:
+complete.json, run.json's keys, the dump's frames against run.json, the other outputs) and
+refuses, writing nothing, when one has a problem; ``--partial`` analyses an incomplete run
+and marks the report "PARTIAL RUN:". Run ``dm2 <command> --help`` for the options. Each run's figures and its ``metrics.json`` go
 to ``<run>/analysis/``; ``report.md``, the report's ``metrics.json`` (all runs, mean and
 std per velocity, verdicts) and ``figures/`` go to ``--out``, by default the run directory for
 one run and ``report/`` in the runs' common parent for several. The report names the command
@@ -275,7 +278,9 @@ def build_parser():
     p = sub.add_parser("campaign", help="seeds x velocities with LAMMPS, then one report",
                        description="Run inputs/impact.in for every velocity and seed (from "
                                    "inputs/, on --np MPI ranks, one run at a time, into "
-                                   "<runs>/v<V>_s<seed>/; runs already complete are skipped), "
+                                   "<runs>/v<V>_s<seed>/; runs with complete.json are "
+                                   "skipped, incomplete ones resumed from their checkpoints "
+                                   "or run again), "
                                    "analyse them and write the validation report (report.md, "
                                    "metrics.json, figures/) into --out.")
     p.add_argument("--seeds", type=int, default=3, help="number of seeds (default 3)")

@@ -120,7 +120,7 @@ def write_fs_grains(path, steps, grains, vy, counts=None):
 
 #: copper and the 1 um elements, the run.json keys every analysis needs besides v, dt,
 #: dump_every, n_steps, width and y_wall (see dm2tools.rundir.REQUIRED_KEYS)
-COPPER = {"d": D, "rho0": 8930.0, "c0": 3940.0, "s": 1.489}
+MATERIAL_KEYS = {"d": D, "rho0": 8930.0, "c0": 3940.0, "s": 1.489}
 
 
 def write_complete(path, last_step, resumed=0, wall_time_s=0.0):
@@ -191,7 +191,7 @@ def step_front_run(path, v=89.0, us=4000.0, nx=24, ny=30, wobble=3e-6, wavelengt
     n_steps = (nframes - 1) * every
     write_run_json(path / "run.json", v=v, dt=dt, dump_every=every, n_steps=n_steps,
                    width=width, length=float(pos[:, 1].max()), y_wall=y_wall,
-                   n_elements=len(pos), **COPPER)
+                   n_elements=len(pos), **MATERIAL_KEYS)
     write_complete(path, n_steps)
     return path
 
