@@ -288,11 +288,26 @@ def test_breaks_missing_for_the_ejecta(run, capsys):
 
 
 def test_fs_grains_ending_early(run, capsys):
-    text = (run / "fs_grains.txt").read_text().splitlines()
-    (run / "fs_grains.txt").write_text("\n".join(text[: len(text) // 2]) + "\n")
+    """fs_grains.txt (a block every fs_every = 10 steps) cut after the block of step 1500."""
+    lines = (run / "fs_grains.txt").read_text().splitlines(keepends=True)
+    cut = next(k for k, line in enumerate(lines) if line.split()[:1] == ["1510"])
+    (run / "fs_grains.txt").write_text("".join(lines[:cut]))
     err = refused(capsys, run)
-    assert f"{run / 'fs_grains.txt'}: " in err
-    assert "before the run's last block at step 3000" in err or "cut short" in err
+    assert f"{run / 'fs_grains.txt'}: ends at step 1500, before the run's last block at step " \
+           "3000" in err
+    # the free-surface analysis alone needs it too; the front analysis does not
+    assert "fs_grains.txt: ends at step 1500" in refused(capsys, run, command="freesurface")
+    rc, out, err = dm2(capsys, "front", run, "--quiet")
+    assert rc == 0, err
+
+
+def test_fs_grains_cut_in_a_block(run, capsys):
+    lines = (run / "fs_grains.txt").read_text().splitlines(keepends=True)
+    cut = next(k for k, line in enumerate(lines) if line.split()[:1] == ["1510"])
+    (run / "fs_grains.txt").write_text("".join(lines[:cut + 3]))     # 2 rows of the block
+    err = refused(capsys, run)
+    assert f"{run / 'fs_grains.txt'}: a block is cut short or not numbers after the last " \
+           "whole one (step 1500)" in err
 
 
 def test_breaks_ending_early(run, capsys):
@@ -377,9 +392,19 @@ def test_report_of_partial_metrics_needs_partial(run, tmp_path, capsys):
     out = tmp_path / "rep"
     rc, _, err = dm2(capsys, "report", run, "--out", out, "--no-detector-check")
     assert rc == 1 and "complete.json: missing" in err and not out.exists()
-    rc, _, err = dm2(capsys, "report", run, "--out", out, "--no-detector-check", "--partial")
-    assert rc == 0, err
-    assert (out / "report.md").read_text().startswith("PARTIAL RUN: ")
+    # a folder of metrics alone (no run.json): its metrics' "partial" flag
+    alone = tmp_path / "alone"
+    (alone / "analysis").mkdir(parents=True)
+    shutil.copy(run / "analysis" / "metrics.json", alone / "analysis" / "metrics.json")
+    rc, _, err = dm2(capsys, "report", alone, "--out", out, "--no-detector-check")
+    assert rc == 1 and not out.exists()
+    assert f"{alone}: analysis/metrics.json is of a partial analysis (" in err
+    for folder in (run, alone):
+        rc, _, err = dm2(capsys, "report", folder, "--out", out, "--no-detector-check",
+                         "--partial")
+        assert rc == 0, err
+        assert (out / "report.md").read_text().startswith("PARTIAL RUN: ")
+        assert read_json(out / "metrics.json")["partial"] is True
 
 
 # ------------------------------------------------------------- the periodic boundary in x
