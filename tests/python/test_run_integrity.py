@@ -177,6 +177,14 @@ def test_dump_of_another_run(run, capsys):
     assert f"{run / DUMP}: frames are 50 steps apart but run.json says every 250 steps" in err
 
 
+def test_box_width_is_not_run_json_width(run, capsys):
+    width = read_json(run / "run.json")["width"]
+    edit_json(run / "run.json", width=1.5 * width)
+    err = refused(capsys, run)
+    assert f"{run / DUMP}: the box is {width:.9g} m wide but run.json width is " \
+           f"{1.5 * width:.9g} m: the dump and run.json are not of the same run" in err
+
+
 def test_duplicate_frame(run, capsys):
     fr = frames(run / DUMP)
     write_frames(run / DUMP, fr[:21] + [fr[20]] + fr[21:])

@@ -12,7 +12,9 @@
 Every command that analyses first checks the run folders (dm2tools.rundir.check_run:
 complete.json, run.json's keys, the dump's frames against run.json, the other outputs) and
 refuses, writing nothing, when one has a problem; ``--partial`` analyses an incomplete run
-and marks the report "PARTIAL RUN:". Run ``dm2 <command> --help`` for the options. Each run's figures and its ``metrics.json`` go
+and marks the report "PARTIAL RUN:".
+
+Run ``dm2 <command> --help`` for the options. Each run's figures and its ``metrics.json`` go
 to ``<run>/analysis/``; ``report.md``, the report's ``metrics.json`` (all runs, mean and
 std per velocity, verdicts) and ``figures/`` go to ``--out``, by default the run directory for
 one run and ``report/`` in the runs' common parent for several. The report names the command

@@ -398,6 +398,7 @@ class DumpScan:
     steps: list
     atoms: list
     damage: str = None
+    box_x: tuple = None          # (xlo, xhi) of the first frame
 
 
 def scan_dump(path):
@@ -405,10 +406,13 @@ def scan_dump(path):
     decompressed, nothing parsed but the headers); stops at the first damage."""
     path = Path(path)
     steps, atoms = [], []
+    box_x = None
     try:
         chunks = _dump_chunks(path)
         for chunk in chunks:
-            step, n, _, _, body = _frame_header(path, chunk)
+            step, n, bounds, _, body = _frame_header(path, chunk)
+            if box_x is None:
+                box_x = (float(bounds[0, 0]), float(bounds[0, 1]))
             lines = body.count(b"\n") + (1 if body and not body.endswith(b"\n") else 0)
             if lines != n:
                 try:
@@ -418,14 +422,12 @@ def scan_dump(path):
                 return DumpScan(path, steps, atoms,
                                 f"{path}: the frame of step {step} has {lines} atom lines, "
                                 f"not {n} (ITEM: NUMBER OF ATOMS)"
-                                + (" (the file ends there: cut short)" if last else ""))
+                                + (" (the file ends there: cut short)" if last else ""), box_x)
             steps.append(step)
             atoms.append(n)
-    except DamagedFile as err:
-        return DumpScan(path, steps, atoms, str(err))
-    except ValueError as err:
-        return DumpScan(path, steps, atoms, str(err))
-    return DumpScan(path, steps, atoms)
+    except ValueError as err:                      # DamagedFile, or a frame that is not one
+        return DumpScan(path, steps, atoms, str(err), box_x)
+    return DumpScan(path, steps, atoms, None, box_x)
 
 
 class FrameStore:
@@ -1064,7 +1066,7 @@ def inspect_run(path, analyses=ALL_ANALYSES):
     :data:`REQUIRED_KEYS` (and ``fs_every`` when fs_grains.txt is analysed); the dump readable
     to its end, every frame with its number of atom lines, frames at 0, dump_every,
     2 dump_every, ... up to the last multiple of dump_every <= n_steps, no duplicate or missing
-    frame, one number of elements; ``breaks.dump`` (needed by the ejecta analysis),
+    frame, one number of elements, the box as wide as run.json's ``width``; ``breaks.dump`` (needed by the ejecta analysis),
     ``fs_grains.txt`` and ``energy.txt`` (when there) readable and reaching the run's end.
     """
     path = Path(path)
@@ -1152,6 +1154,13 @@ def inspect_run(path, analyses=ALL_ANALYSES):
         if params is not None:
             _check_steps(problems, dump, scan.steps, params.dump_every, n_steps, "frames",
                          bool(scan.damage))
+            if scan.box_x is not None:
+                lx = scan.box_x[1] - scan.box_x[0]
+                if abs(lx - params.width) > 1e-6 * params.width:
+                    problems.append(Problem(str(dump), f"the box is {lx:.9g} m wide but "
+                                                       f"run.json width is {params.width:.9g} "
+                                                       "m: the dump and run.json are not of "
+                                                       "the same run"))
     # the other outputs
     if params is not None:
         br = path / BREAKS_NAME
