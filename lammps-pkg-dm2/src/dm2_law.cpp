@@ -279,8 +279,10 @@ void compute_pair_general(const Coeffs &c, const PairState &s, double *hist, Pai
   // tangential spring: carry the elastic displacement into the current tangent
   // plane with its magnitude kept, then add this step's tangential motion
   const bool spring = c.kt > 0.0 && (linked || c.mu > 0.0);
+  double mag_old = 0.0;    // the spring's elongation at the start of the step
   if (spring) {
     const double mag2 = dot3(dt, dt);
+    mag_old = std::sqrt(mag2);
     if (mag2 > 0.0) {
       const double proj = dot3(dt, nv);
       for (int k = 0; k < 3; ++k) dt[k] -= proj * nv[k];
@@ -300,8 +302,10 @@ void compute_pair_general(const Coeffs &c, const PairState &s, double *hist, Pai
     const double mag = std::sqrt(dot3(dt, dt));
     if (mag > lim) {
       const double scale = lim / mag;
-      // the force applied was the capped one: the slip dissipates cap x slip
-      out.ediss += c.kt * lim * (mag - lim);
+      // the slip dissipates the spring force over it, which went from kt |dt_old| to the cap
+      // kt lim in the step: the trapezoid (as the two half kicks apply it; the cap alone at
+      // the end of the step would make the ledger first order where the cap changes)
+      out.ediss += 0.5 * c.kt * (mag_old + lim) * (mag - lim);
       for (int k = 0; k < 3; ++k) dt[k] *= scale;
       gpl += (mag - lim) * rinv;
       if (c.gammares >= 0.0 && gpl > c.gammares) {
@@ -356,7 +360,8 @@ void compute_pair_general(const Coeffs &c, const PairState &s, double *hist, Pai
     const double lim = c.mu * fnormal / c.kt;
     const double mag = std::sqrt(dot3(dt, dt));
     if (mag > lim) {
-      out.ediss += c.kt * lim * (mag - lim);    // Coulomb slip at the capped force
+      // Coulomb slip: the trapezoid of the spring force over the slip, as for shear yield
+      out.ediss += 0.5 * c.kt * (mag_old + lim) * (mag - lim);
       const double scale = mag > 0.0 ? lim / mag : 0.0;
       for (int k = 0; k < 3; ++k) dt[k] *= scale;
     }

@@ -83,16 +83,11 @@ def test_friction_contacts_energy_balance(make_lammps):
     assert errs[0] < 3e-3, errs
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "found by this test: with Coulomb friction the ledger is first order in dt (ratio 2.27; "
-    "2.19 with ct = 0, 2.42 without spins, 4.0 without the friction spring). The law books the "
-    "slip of a capped spring as kt lim (mag - lim), the force at the end of the step; the work "
-    "of velocity Verlet's kicks is the trapezoid 0.5 kt (|dt_old| + lim) (mag - lim), which "
-    "differs when the cap mu F_n changes from step to step. Booked as the trapezoid (a temporary "
-    "edit of dm2_law.cpp, reverted) the error is 3.6e-4 and 8.8e-5, ratio 4.07, and the C++ "
-    "law tests still pass"))
 def test_friction_contacts_energy_balance_second_order(make_lammps):
-    """What the friction contacts should satisfy, as the links do: the error falls ~4x when dt
-    halves. Fails today (strict xfail): remove the mark when the law is second order."""
+    """The friction contacts' ledger is second order, as the links': the error falls ~4x when dt
+    halves. Found by this test: the law booked the slip of a capped spring as kt lim (mag - lim),
+    the force at the end of the step (ratio 2.27: first order where the cap mu F_n changes from
+    step to step); it books the trapezoid 0.5 kt (|dt_old| + lim) (mag - lim) of the two half
+    kicks now (errors 3.6e-4 and 8.8e-5 of KE0, ratio 4.07)."""
     errs = full_model_errors(make_lammps, False)
     assert 3.0 < errs[0] / errs[1] < 5.5, errs

@@ -245,8 +245,9 @@ def test_incomplete_run_without_checkpoint(repo_root, dm2_env, lmp, spec):
 def test_killed_build_resumed_equals_straight_build(repo_root, dm2_env, lmp, spec):
     """build_polycrystal.in killed in its second cycle and resumed from the checkpoint of the
     first gives the straight build's specimen: the same integers (cycles, links, boundary
-    states, broken and formed links), the floats to round-off (measured: width 5e-13, residual
-    stress maxima 2e-10 relative; the resumed build sums its forces in another atom order)."""
+    states, broken and formed links), the floats to round-off (measured: width 5e-13 relative,
+    residual stress maxima 2e-12 GPa, mean stresses 8e-4 Pa; the resumed build sums its forces
+    in another order)."""
     prefix = spec["work"] / "killedbuild"
     base = [lmp, "-nocite", "-in", "build_polycrystal.in", "-log", "none", "-var", "prefix",
             str(prefix), *SMALL[:6]]
@@ -280,8 +281,12 @@ def test_killed_build_resumed_equals_straight_build(repo_root, dm2_env, lmp, spe
             continue
         if isinstance(va, (bool, str)) or float(va).is_integer():
             assert b[key] == va, key
+        elif key.endswith("_Pa"):    # mean stresses of ~0.3 MPa: measured 8e-4 Pa apart
+            assert b[key] == pytest.approx(va, abs=0.1), key
+        elif key.endswith("_GPa"):    # residual stresses of ~0.01 GPa: measured 2e-12 GPa
+            assert b[key] == pytest.approx(va, abs=1e-10), key
         else:
-            assert b[key] == pytest.approx(va, rel=1e-9, abs=1e-15), key
+            assert b[key] == pytest.approx(va, rel=1e-9), key
     # a finished specimen is not built again
     out = run(repo_root, dm2_env, base, ok=False)
     assert "is a finished specimen" in out.stdout and "-var overwrite yes builds it again" in out.stdout
