@@ -290,3 +290,39 @@ def test_killed_build_resumed_equals_straight_build(repo_root, dm2_env, lmp, spe
     # a finished specimen is not built again
     out = run(repo_root, dm2_env, base, ok=False)
     assert "is a finished specimen" in out.stdout and "-var overwrite yes builds it again" in out.stdout
+
+
+def test_killed_3d_build_resumed_equals_straight_build(repo_root, dm2_env, lmp, tmp_path):
+    """build_polycrystal_3d.in (12 x 18 x 12 um) killed in its compaction and resumed from the
+    checkpoint of its placement gives the straight build's specimen exactly (measured: every
+    value of the summary equal; resumed after its last cycle instead, the stresses differ at
+    1e-13 relative, their sums being made in another atom order)."""
+    small = ["-var", "width", "12e-6", "-var", "length", "18e-6", "-var", "seed", "2468"]
+
+    def build(prefix, extra=()):
+        return [lmp, "-nocite", "-in", "build_polycrystal_3d.in", "-log", "none", "-var",
+                "prefix", str(prefix), *extra, *small]
+
+    run(repo_root, dm2_env, build(tmp_path / "straight"))
+    prefix = tmp_path / "killed"
+    proc = subprocess.Popen(build(prefix), cwd=repo_root / "inputs", env=dm2_env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    ckvars = tmp_path / "killed.ckpt.vars"
+    t0 = time.time()
+    while not (ckvars.is_file() and "bld_stage equal 0" in ckvars.read_text()):
+        assert proc.poll() is None, "the build ended before its placement's checkpoint"
+        assert time.time() - t0 < 600
+        time.sleep(0.05)
+    time.sleep(2.0)
+    kill9(proc, prefix)
+    assert not (tmp_path / "killed_summary.json").exists(), "the build ended before the kill"
+    out = run(repo_root, dm2_env, build(prefix, ["-var", "resume", "yes"]))
+    assert "after stage 0" in out.stdout
+    a = json.loads((tmp_path / "straight_summary.json").read_text())
+    b = json.loads((tmp_path / "killed_summary.json").read_text())
+    assert b.pop("resumed_after_stage") == 0 and a.pop("resumed_after_stage") == -1
+    a.pop("wall_time_s")
+    b.pop("wall_time_s")
+    assert a == b
+    assert not ckvars.exists()
