@@ -1,10 +1,30 @@
-// Shared by the C++ tests: the state of two equal elements on the x axis, for the law.
+// Shared by the C++ tests: 3-vector helpers, and the state of two equal elements on the x
+// axis, for the law.
 #ifndef DM2_TEST_PAIR_H
 #define DM2_TEST_PAIR_H
 
 #include "dm2_law.h"
 
+#include <array>
 #include <cmath>
+
+// 3-vectors for the tests' own (independent) geometry
+using V3 = std::array<double, 3>;
+inline V3 v3(const double *a) { return {a[0], a[1], a[2]}; }
+inline V3 operator+(const V3 &a, const V3 &b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+inline V3 operator-(const V3 &a, const V3 &b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+inline V3 operator*(double s, const V3 &a) { return {s * a[0], s * a[1], s * a[2]}; }
+inline double dot(const V3 &a, const V3 &b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+inline double norm(const V3 &a) { return std::sqrt(dot(a, a)); }
+inline V3 cross(const V3 &a, const V3 &b)
+{
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+inline V3 unit(const V3 &a) { return (1.0 / norm(a)) * a; }
+inline void put(double *dst, const V3 &a)
+{
+  for (int k = 0; k < 3; ++k) dst[k] = a[k];
+}
 
 // elements at x[0], x[1] with velocities v[0], v[1] along x, radii r0/2
 inline DM2::PairState axial_pair(const DM2::Coeffs &c, const double x[2], const double v[2],

@@ -19,23 +19,7 @@ using namespace DM2;
 
 namespace {
 
-using V3 = std::array<double, 3>;
 
-V3 v3(const double *a) { return {a[0], a[1], a[2]}; }
-V3 operator+(const V3 &a, const V3 &b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-V3 operator-(const V3 &a, const V3 &b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-V3 operator*(double s, const V3 &a) { return {s * a[0], s * a[1], s * a[2]}; }
-double dot(const V3 &a, const V3 &b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-double norm(const V3 &a) { return std::sqrt(dot(a, a)); }
-V3 cross(const V3 &a, const V3 &b)
-{
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-V3 unit(const V3 &a) { return (1.0 / norm(a)) * a; }
-void put(double *dst, const V3 &a)
-{
-  for (int k = 0; k < 3; ++k) dst[k] = a[k];
-}
 
 // U(r) + alpha of Eq. 5 (zero at r0), independently of dm2_law.cpp
 double eq5_energy(const Coeffs &c, double r)

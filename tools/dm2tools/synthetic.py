@@ -123,14 +123,14 @@ def write_fs_grains(path, steps, grains, vy, counts=None):
 MATERIAL_KEYS = {"d": D, "rho0": 8930.0, "c0": 3940.0, "s": 1.489}
 
 
-def write_complete(path, last_step, resumed=0, wall_time_s=0.0):
+def write_complete(path, last_step, resumed=0):
     """Write the ``complete.json`` marker the impact decks write last (via a .tmp file renamed,
     as they do): the run reached step ``last_step`` (= run.json's n_steps)."""
     path = Path(path)
     folder = path if path.is_dir() else path.parent
     tmp = folder / "complete.json.tmp"
     tmp.write_text(json.dumps({"complete": True, "last_step": int(last_step),
-                               "resumed": int(resumed), "wall_time_s": float(wall_time_s)})
+                               "resumed": int(resumed)})
                    + "\n")
     tmp.replace(folder / "complete.json")
 
@@ -401,7 +401,7 @@ print           """{"v": ${v}, "seed": ${seed}, "dt": 1e-11, "dump_every": 50, "
 timestep        1e-11
 thermo          500
 run             ${steps}
-print           """{"complete": true, "last_step": $(step), "resumed": 0, "wall_time_s": 0.0}""" &
+print           """{"complete": true, "last_step": $(step), "resumed": 0}""" &
                 file ${out}/complete.json.tmp screen no
 shell           mv ${out}/complete.json.tmp ${out}/complete.json
 '''
