@@ -408,6 +408,10 @@ BUILD2 = [
     ("stop_after", "compact", "stop_after must be none or place (got compact)"),
     ("width", "abc", "If command boolean can only operate on numbers"),
 ]
+BUILD2 += [
+    ("resume", "maybe", "resume must be yes or no, got maybe"),
+    ("overwrite", "always", "overwrite must be yes or no, got always"),
+]
 BUILD3 = [
     ("seed", "0", "seed must be an integer in 1-900000000 (got 0)"),
     ("width", "0", "width must be > 0 m (got 0)"),
@@ -440,6 +444,48 @@ def test_builder_variables_checked(dm2_env, lmp, repo_root, tmp_path, deckname, 
     assert "ERROR" in proc.stdout and message in proc.stdout, proc.stdout[-2000:]
     if "If command" not in message:
         assert f"ERROR: {deckname}.in: {var} " in proc.stdout
+    assert list(tmp_path.iterdir()) == [], "a file was written before the check"
+
+
+# the impact deck's variables: checked before anything is written (no run folder, no specimen)
+IMPACT = [
+    ("v", "1e5", "v (impact velocity) must be in (0, 1000] m/s, got 1e5"),
+    ("v", "0", "v (impact velocity) must be in (0, 1000] m/s, got 0"),
+    ("v", "-89", "v (impact velocity) must be in (0, 1000] m/s, got -89"),
+    ("heat", "2", "heat must be 0 or 1, got 2"),
+    ("dt", "-1e-11", "dt must be in (0, 1e-10] s, got -1e-11"),
+    ("dt", "1e-9", "dt must be in (0, 1e-10] s, got 1e-9"),
+    ("tend", "-1", "tend must be >= 0 s"),
+    ("dump_ns", "0", "dump_ns must be > 0, got 0"),
+    ("checkpoint_ns", "-2", "checkpoint_ns must be -1 (four per run), 0 (none) or > 0 ns, got -2"),
+    ("wall_pitch", "0.9", "wall_pitch must be in (0, 0.5] d, got 0.9"),
+    ("gzip", "0", "gzip must be 1-9, got 0"),
+    ("seed", "1.5", "seed must be a positive integer, got 1.5"),
+    ("seed", "0", "seed must be a positive integer, got 0"),
+    ("shear", "2", "shear and friction must be 0 or 1, got 2 and 0"),
+    ("friction", "-1", "shear and friction must be 0 or 1, got 0 and -1"),
+    ("yield", "3", "yield and tdamp must be 0 or 1, got 3 and 0"),
+    ("tdamp", "0.5", "yield and tdamp must be 0 or 1, got 0 and 0.5"),
+    ("contact_damping", "some", "contact_damping must be limited or full, got some"),
+    ("resume", "maybe", "resume must be yes or no, got maybe"),
+    ("overwrite", "sometimes", "overwrite must be yes or no, got sometimes"),
+    ("gb_alpha", "-2", "gb_alpha must be -1 (as built) or >= 0 J/m, got -2"),
+    ("gb_rmax", "2e-6", "gb_rmax must be -1 (as built) or in (r0, 1.1 r0]"),
+    ("kt_v", "-1", "kt_v, mu_v, gammay_v and gammares_v must be >= 0"),
+    ("rs_v", "1.02e-6", "rs_v must be in (r0, rmax] = (1e-06, 1.01e-06] m, got 1.02e-6"),
+    ("dim", "4", "dim must be 2 or 3 (got 4)"),
+]
+
+
+@pytest.mark.parametrize("var,value,message", [pytest.param(*c, id=f"{c[0]}={c[1]}")
+                                               for c in IMPACT])
+def test_impact_variables_checked(dm2_env, lmp, repo_root, tmp_path, var, value, message):
+    cmd = [lmp, "-nocite", "-in", "impact.in", "-log", "none", "-var", "out",
+           str(tmp_path / "run"), "-var", "specimen", str(tmp_path / "spec"), "-var", var, value]
+    proc = subprocess.run(cmd, cwd=repo_root / "inputs", env=dm2_env, stdout=subprocess.PIPE,
+                          stderr=subprocess.STDOUT, text=True, timeout=120)
+    assert proc.returncode != 0, proc.stdout[-2000:]
+    assert f"ERROR: impact.in: {message}" in proc.stdout, proc.stdout[-2000:]
     assert list(tmp_path.iterdir()) == [], "a file was written before the check"
 
 
