@@ -11,7 +11,8 @@
 #                                                OUT/resume.vars (LAMMPS variables) for the deck
 #   sh runfolder.sh compare OUT                  OUT/run.json and OUT/run.json.resume (the
 #                                                parameters of the resumed deck) must agree
-#   sh runfolder.sh finish OUT                   join the dump segments, remove the checkpoints
+#   sh runfolder.sh finish OUT                   join the segments of a resumed run's outputs
+#   sh runfolder.sh cleanup OUT                  remove the checkpoints (after complete.json)
 #
 # A run folder holds a complete run when OUT/complete.json exists (the deck writes it last,
 # atomically), an incomplete one when OUT/run.json exists without it. Checkpoints are restart
@@ -23,7 +24,7 @@ set -u
 
 cmd=${1:-}
 out=${2:-}
-[ -n "$cmd" ] && [ -n "$out" ] || { echo "usage: runfolder.sh guard|clean|resume|compare|finish OUT" >&2; exit 2; }
+[ -n "$cmd" ] && [ -n "$out" ] || { echo "usage: runfolder.sh guard|clean|resume|compare|finish|cleanup OUT" >&2; exit 2; }
 
 verdict() {  # word [message]
   printf '%s\n' "$1" > "$out/.runfolder"
@@ -152,7 +153,7 @@ clean)
   cd "$out" || exit 1
   rm -f log.lammps dump.lammpstrj.gz dump.part.lammpstrj.gz breaks.dump breaks.part.dump \
     fs_grains.txt fs_grains.part.txt energy.txt energy.part.txt run.json run.json.resume run.vars resume.vars complete.json complete.json.tmp \
-    .resumes checkpoint.*.restart
+    .resumes checkpoints.txt checkpoint.*.restart
   ;;
 
 resume)
@@ -169,6 +170,9 @@ resume)
     have=$(printf '%s\n' "$steps" | awk -v s="$s" -v e="$every" \
       '$1 <= s && $1 % e == 0 && !seen[$1]++ { k++ } END { print k + 0 }')
     [ "$have" -eq "$n" ] || continue
+    # a checkpoint is whole once the deck has listed it in checkpoints.txt, which it does in
+    # the step after the one that wrote it (a kill -9 may tear the newest)
+    grep -qx "$s" "$out/checkpoints.txt" 2>/dev/null || continue
     [ "$(rows_last < "$out/energy.txt")" -ge "$s" ] 2>/dev/null || continue
     [ "$(chunks_last < "$out/fs_grains.txt")" -ge "$s" ] 2>/dev/null || continue
     [ "$(frame_steps < "$out/breaks.dump" | tail -1)" -ge "$s" ] 2>/dev/null || continue
@@ -203,8 +207,12 @@ compare)
   ;;
 
 finish)
-  join_parts || { echo "runfolder: cannot join the segments of the resumed run in $out" >&2; exit 1; }
-  rm -f "$out"/checkpoint.*.restart "$out/resume.vars"
+  join_parts || verdict error "cannot join the segments of the resumed run in $out: the run is not marked complete; -var resume yes tries again"
+  verdict finished
+  ;;
+
+cleanup)
+  rm -f "$out"/checkpoint.*.restart "$out/resume.vars" "$out/checkpoints.txt"
   ;;
 
 *)

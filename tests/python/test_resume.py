@@ -213,13 +213,21 @@ def test_run_folder_guard(repo_root, dm2_env, lmp, spec):
 def test_resume_with_other_parameters_is_refused(repo_root, dm2_env, lmp, spec):
     out = spec["work"] / "other"
     run_killed(repo_root, dm2_env, command(lmp, dm2_env, spec, out), out, 2000)
+    # a checkpoint torn by a kill (written at the step of the last energy row, the kill before
+    # the deck listed it in checkpoints.txt) is passed over for the last listed one
+    last = int(np.loadtxt(out / "energy.txt")[-1, 0])
+    torn = out / f"checkpoint.{last}.restart"
+    if not torn.exists():
+        torn.write_bytes(b"LAMMPS restart torn by kill -9")
     proc = run(repo_root, dm2_env, command(lmp, dm2_env, spec, out, extra=[
         "-var", "resume", "yes", "-var", "v", "90"]), ok=False)
     assert proc.returncode != 0
     assert "the parameters of this deck differ from those of the run" in proc.stdout
     assert not (out / "complete.json").exists()
     # with its own parameters it resumes
-    run(repo_root, dm2_env, command(lmp, dm2_env, spec, out, extra=["-var", "resume", "yes"]))
+    proc = run(repo_root, dm2_env, command(lmp, dm2_env, spec, out, extra=["-var", "resume", "yes"]))
+    step = int((proc.stdout + proc.stderr).split("from its checkpoint at step ")[1].split()[0])
+    assert step == 2000
     assert json.loads((out / "complete.json").read_text())["resumed"] == 1
 
 
