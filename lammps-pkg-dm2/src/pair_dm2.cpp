@@ -1084,6 +1084,17 @@ void PairDM2::init_style()
 }
 
 /* ----------------------------------------------------------------------
+   U''(r) of a coefficient set: the stiffness of the central potential at r
+------------------------------------------------------------------------- */
+
+static double stiffness(const Coeffs &c, double r)
+{
+  const double x = r / c.r0;
+  return c.kn / (c.n - c.m) *
+      ((c.n + 1.0) * std::pow(x, -(c.n + 2.0)) - (c.m + 1.0) * std::pow(x, -(c.m + 2.0)));
+}
+
+/* ----------------------------------------------------------------------
    print the stable time step of the stiffest pair and warn above a safe fraction
    Gershgorin bound on the largest frequency of a lattice of z neighbours:
    omega^2 <= 2 z k / M, with k the largest of U''(r0) and 2.5 kt (rotation),
@@ -1136,30 +1147,16 @@ void PairDM2::check_timestep()
     const Coeffs &c = coeff_table[k];
     // a set already stiff enough at r0 for a warning above (or none) is not checked again
     if (c.alpha <= 0.0 || MAX(c.kn, 2.5 * c.kt) >= kcrit) continue;
-    // U''(x r0) / U''(r0) = ((n+1) x^-(n+2) - (m+1) x^-(m+2)) / (n - m), decreasing in x
-    const double target = kcrit / c.kn * (c.n - c.m);
+    // U''(x r0) decreases in x: bisection for U''(x r0) = kcrit
     double lo = 0.0, hi = 1.0;
     for (int it = 0; it < 200 && hi - lo > 1.0e-12; ++it) {
       const double x = 0.5 * (lo + hi);
-      const double g = (c.n + 1.0) * std::pow(x, -(c.n + 2.0)) -
-          (c.m + 1.0) * std::pow(x, -(c.m + 2.0));
-      if (g > target) lo = x; else hi = x;
+      if (stiffness(c, x * c.r0) > kcrit) lo = x; else hi = x;
     }
     xcrit_table[k] = hi;
     qwarn_table[k] = 1.0 / hi;
     comp_active = 1;
   }
-}
-
-/* ----------------------------------------------------------------------
-   U''(r) of a coefficient set: the stiffness of the central potential at r
-------------------------------------------------------------------------- */
-
-static double stiffness(const Coeffs &c, double r)
-{
-  const double x = r / c.r0;
-  return c.kn / (c.n - c.m) *
-      ((c.n + 1.0) * std::pow(x, -(c.n + 2.0)) - (c.m + 1.0) * std::pow(x, -(c.m + 2.0)));
 }
 
 bigint PairDM2::update_step() const
