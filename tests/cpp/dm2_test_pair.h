@@ -26,6 +26,22 @@ inline void put(double *dst, const V3 &a)
   for (int k = 0; k < 3; ++k) dst[k] = a[k];
 }
 
+// a unit vector normal to nh
+inline V3 tangent_of(const V3 &nh) { return unit(cross(nh, {1.0, 0.0, 0.0})); }
+
+// a pair at distance r along the unit direction nh, radii 0.4 r and 0.6 r, at rest
+inline DM2::PairState make_state(const V3 &nh, double r, double dt = 1.0e-3)
+{
+  DM2::PairState s;
+  put(s.del, r * nh);
+  s.r = r;
+  s.radi = 0.4 * r;
+  s.radj = 0.6 * r;
+  s.dt = dt;
+  s.setup = 0;
+  return s;
+}
+
 // elements at x[0], x[1] with velocities v[0], v[1] along x, radii r0/2
 inline DM2::PairState axial_pair(const DM2::Coeffs &c, const double x[2], const double v[2],
                                  double dt, int setup)

@@ -69,23 +69,10 @@ Coeffs make_coeffs(double m = 1.0, double n = 2.0)
   return c;
 }
 
-// a pair at distance r along the (non axis-aligned) unit direction nh, at rest
-PairState make_state(const V3 &nh, double r, double dt = 1.0e-3)
-{
-  PairState s;
-  put(s.del, r * nh);
-  s.r = r;
-  s.radi = 0.4 * r;
-  s.radj = 0.6 * r;
-  s.dt = dt;
-  s.setup = 0;
-  return s;
-}
 
 const V3 NH = unit({2.0, -3.0, 6.0});    // |(2,-3,6)| = 7
 
 // a unit vector perpendicular to nh
-V3 tangent_of(const V3 &nh) { return unit(cross(nh, {1.0, 0.0, 0.0})); }
 
 }    // namespace
 

@@ -42,20 +42,7 @@ Coeffs base_coeffs()
 }
 
 const V3 NH = unit({2.0, -3.0, 6.0});
-V3 tangent_of(const V3 &nh) { return unit(cross(nh, {1.0, 0.0, 0.0})); }
 
-// a pair at distance r along nh, radii 0.4 r and 0.6 r, at rest
-PairState make_state(const V3 &nh, double r, double dt)
-{
-  PairState s;
-  put(s.del, r * nh);
-  s.r = r;
-  s.radi = 0.4 * r;
-  s.radj = 0.6 * r;
-  s.dt = dt;
-  s.setup = 0;
-  return s;
-}
 
 // rotation of a about the unit axis k by angle th (Rodrigues)
 V3 rotate(const V3 &a, const V3 &k, double th)
