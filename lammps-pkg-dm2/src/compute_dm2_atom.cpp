@@ -52,11 +52,11 @@ void ComputeDM2Atom::compute_peratom()
   }
   const int nlocal = atom->nlocal;
   const int *mask = atom->mask;
-  const bool have = pair->nlink_atom != nullptr;
+  const bool have = pair->tally->links != nullptr;
   for (int i = 0; i < nlocal; i++) {
     if (have && (mask[i] & groupbit)) {
-      values[i][0] = pair->nlink_atom[i];
-      values[i][1] = pair->ediss_atom[i];
+      values[i][0] = pair->tally->links[i];
+      values[i][1] = pair->tally->dissipated[i];
     } else {
       values[i][0] = values[i][1] = 0.0;
     }

@@ -105,17 +105,15 @@ void ComputeDM2StrainAtom::compute_peratom()
     for (int jj = 0; jj < list->numneigh[i]; jj++) {
       if (!touch[jj]) continue;
       const int j = jlist[jj] & NEIGHMASK;
-      double n[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
-      const double r = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-      for (int a = 0; a < 3; ++a) n[a] /= r;
-      const double rsum = radius[i] + radius[j];
-      const double qi = rsum > 0.0 ? r * radius[i] / rsum : 0.5 * r;
-      const double qj = r - qi;
-      const double w[3] = {qj * omega[j][0] + qi * omega[i][0], qj * omega[j][1] + qi * omega[i][1],
-                           qj * omega[j][2] + qi * omega[i][2]};
-      const double vs[3] = {v[j][0] - v[i][0] - (w[1] * n[2] - w[2] * n[1]),
-                            v[j][1] - v[i][1] - (w[2] * n[0] - w[0] * n[2]),
-                            v[j][2] - v[i][2] - (w[0] * n[1] - w[1] * n[0])};
+      using V3 = DM2::Vec<false>;
+      using A3 = DM2::Axial<false>;
+      const V3 del = V3::load(x[j]) - V3::load(x[i]);
+      const double r = sqrt(dot(del, del));
+      const V3 nv = (1.0 / r) * del;
+      const double qi = DM2::contact_arm(r, radius[i], radius[j]);
+      const V3 vc = DM2::contact_velocity(V3::load(v[j]) - V3::load(v[i]), A3::load(omega[i]),
+                                          A3::load(omega[j]), qi, r - qi, nv);
+      const double n[3] = {nv.x, nv.y, nv.z}, vs[3] = {vc.x, vc.y, vc.z};
       // the pair adds the same v_s (x) n / L to both elements (both signs flip for k)
       for (int a = 0; a < 3; ++a)
         for (int b = 0; b < 3; ++b) {

@@ -75,7 +75,7 @@ void ComputeDM2StressAtom::init()
 void ComputeDM2StressAtom::compute_peratom()
 {
   invoked_peratom = update->ntimestep;
-  if (pair->stress_step != update->ntimestep)
+  if (pair->tally->stress_step != update->ntimestep)
     error->all(FLERR, "Compute dm2/stress/atom: the stress was not tallied on step {}: use it "
                       "only on steps of a dump, thermo or fix output that invokes it",
                update->ntimestep);
@@ -86,7 +86,7 @@ void ComputeDM2StressAtom::compute_peratom()
     array_atom = values;
   }
   const int *mask = atom->mask;
-  double **sig = pair->sigma_atom;
+  double **sig = pair->tally->stress;
   for (int i = 0; i < atom->nlocal; i++) {
     double *v = values[i];
     if (!(mask[i] & groupbit)) {

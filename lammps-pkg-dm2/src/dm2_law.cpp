@@ -1,6 +1,7 @@
 /* ----------------------------------------------------------------------
    DM2 package for LAMMPS: the interaction law of one pair of elements.
-   See dm2_law.h and doc/pair_dm2.rst for the equations and decisions.
+   See dm2_law.h and doc/pair_dm2.rst for the equations and decisions; the
+   formulas themselves are the kernels of dm2_kernels.h.
 ------------------------------------------------------------------------- */
 
 #include "dm2_law.h"
@@ -9,20 +10,28 @@
 
 namespace DM2 {
 
+using V3 = Vec<false>;
+using A3 = Axial<false>;
+
 namespace {
-  inline double dot3(const double *a, const double *b)
-  {
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-  }
-  inline void cross3(const double *a, const double *b, double *c)
-  {
-    c[0] = a[1] * b[2] - a[2] * b[1];
-    c[1] = a[2] * b[0] - a[0] * b[2];
-    c[2] = a[0] * b[1] - a[1] * b[0];
-  }
   inline void zero_history(double *hist)
   {
     for (int k = 0; k < NHIST; ++k) hist[k] = 0.0;
+  }
+
+  // the inline case of the pair loop a coefficient set can use: every coefficient off its
+  // default must be one the case handles at any value (dm2_coeffs.h)
+  int choose_loop_case(const Coeffs &c)
+  {
+    if (!(c.alpha > 0.0)) return LOOP_GENERAL;
+    bool central = true, link = c.kt > 0.0;
+    for (int k = 0; k < NCOEFF; ++k) {
+      if (c.value(k) == COEFF_SPECS[k].defval) continue;
+      if (!(COEFF_SPECS[k].flags & IN_CENTRAL)) central = false;
+      if (!(COEFF_SPECS[k].flags & IN_LINK)) link = false;
+    }
+    if (central) return LOOP_CENTRAL;
+    return link ? LOOP_LINK : LOOP_GENERAL;
   }
 }    // namespace
 
@@ -49,6 +58,7 @@ const char *Coeffs::setup()
   m1n2 = (m == 1.0 && n == 2.0);
   central_only = (kt == 0.0 && ct == 0.0 && mu == 0.0);
   xpeak = std::pow((n + 1.0) / (m + 1.0), 1.0 / (n - m));
+  tmelt_inv = tmelt > 0.0 ? 1.0 / tmelt : 0.0;
   if (!std::isfinite(fpre) || !std::isfinite(kn) || !std::isfinite(epre) || !(kn > 0.0))
     return "the stiffness U''(r0) = alpha m n / r0^2 is not a finite positive number: alpha, "
            "m, n or r0 is out of range";
@@ -60,6 +70,8 @@ const char *Coeffs::setup()
     return "rs must not lie beyond the largest tensile force, r0 ((n+1)/(m+1))^(1/(n-m))";
   fys = -central_force(*this, rs);
   rfast = (tmelt > 0.0 || rs > rmax) ? rmax : rs;
+  rmin_inline = rmin;
+  loop_case = choose_loop_case(*this);
   return nullptr;
 }
 
@@ -74,13 +86,7 @@ double tensile_root(const Coeffs &c, double f)
   for (int it = 0; it < 100; ++it) {
     const double g = -central_force(c, r) - f;
     if (g > 0.0) hi = r; else lo = r;
-    const double x = c.r0 / r;
-    double dfdr;    // d(-F)/dr
-    if (c.m1n2)
-      dfdr = c.fpre / c.r0 * (3.0 * x * x * x * x - 2.0 * x * x * x);
-    else
-      dfdr = c.fpre / c.r0 * ((c.n + 1.0) * std::pow(x, c.n + 2.0) -
-                              (c.m + 1.0) * std::pow(x, c.m + 2.0));
+    const double dfdr = stiffness(c, r);    // d(-F)/dr
     double rn = (dfdr > 0.0) ? r - g / dfdr : 0.5 * (lo + hi);
     if (!(rn > lo && rn < hi)) rn = 0.5 * (lo + hi);
     if (std::fabs(rn - r) <= 1.0e-15 * c.r0) return rn;
@@ -90,70 +96,12 @@ double tensile_root(const Coeffs &c, double f)
 }
 
 /* ----------------------------------------------------------------------
-   The common case, kept apart for speed: a pair of a coefficient set with no
-   tangential force (the paper's runs), away from every transition of its
-   state (linked with rmin < r <= rmax, no plastic stretch, not yielding; or
-   unlinked in contact with rmin < r <= r0), outside the setup of a run. It
-   gives the results of the general law below to round-off (a test compares
-   them); false sends the pair to the general law.
-------------------------------------------------------------------------- */
-
-static inline bool central_pair(const Coeffs &c, const PairState &s, double *hist,
-                                PairResult &out)
-{
-  const double r = s.r;
-  const bool linked = hist[H_LINK] > 0.5;
-  if (!(r > c.rmin)) return false;
-  if (linked) {
-    if (r > c.rmax || hist[H_DPL] != 0.0) return false;
-  } else if (r > c.r0) {
-    return false;
-  }
-  const double fc = central_force(c, r);
-  if (linked && fc < 0.0 && -fc > yield_force(c, s.temp)) return false;
-
-  const double rinv = 1.0 / r;
-  const double nv[3] = {s.del[0] * rinv, s.del[1] * rinv, s.del[2] * rinv};
-  const double rsum = s.radi + s.radj;
-  const double qi = rsum > 0.0 ? r * s.radi / rsum : 0.5 * r;
-  const double qj = r - qi;
-  double w[3], wxn[3], vs[3];
-  for (int k = 0; k < 3; ++k) w[k] = qj * s.wj[k] + qi * s.wi[k];
-  cross3(w, nv, wxn);
-  for (int k = 0; k < 3; ++k) vs[k] = s.vj[k] - s.vi[k] - wxn[k];
-  const double vnn = dot3(vs, nv);
-  const double fdprev[3] = {hist[H_FDX], hist[H_FDY], hist[H_FDZ]};
-  const double fdn = central_damping(c, linked, vnn, fc);
-  const double fdamp[3] = {fdn * nv[0], fdn * nv[1], fdn * nv[2]};
-  // the previous damping force was central (through both centres): no torque, so its
-  // work is done on the relative translational velocity only
-  const double dv[3] = {s.vj[0] - s.vi[0], s.vj[1] - s.vi[1], s.vj[2] - s.vi[2]};
-  out.ediss = 0.5 * s.dt * dot3(fdprev, dv) + 0.5 * s.dt * fdn * vnn;
-  const double fnorm = fdn - fc;
-  for (int k = 0; k < 3; ++k) {
-    out.f[k] = fnorm * nv[k];
-    out.ti[k] = out.tj[k] = 0.0;
-  }
-  out.fcentral = fc;
-  out.epot = s.need_energy ? central_energy(c, r) : 0.0;
-  out.event = EV_NONE;
-  out.linked = linked ? 1 : 0;
-  out.active = 1;
-  out.has_torque = 0;
-  hist[H_DTX] = hist[H_DTY] = hist[H_DTZ] = 0.0;
-  hist[H_FDX] = fdamp[0];
-  hist[H_FDY] = fdamp[1];
-  hist[H_FDZ] = fdamp[2];
-  return true;
-}
-
-/* ----------------------------------------------------------------------
    The force the pair applied in the step its history was stored at, from that
-   history alone: the central force of the stored rest length, the stored damping force, the stored tangential
-   spring. Used at the start of a run that continues that step (SETUP_CONTINUE:
-   a checkpoint read back), where the velocities are full-step ones and a damping
-   force made from them would differ from the one the step applied. Nothing is
-   changed or dissipated: the step already tallied it.
+   history alone: the central force of the stored rest length, the stored damping
+   force, the stored tangential spring. Used at the start of a run that continues
+   that step (SETUP_CONTINUE: a checkpoint read back), where the velocities are
+   full-step ones and a damping force made from them would differ from the one the
+   step applied. Nothing is changed or dissipated: the step already tallied it.
 ------------------------------------------------------------------------- */
 
 static void stored_pair(const Coeffs &c, const PairState &s, const double *hist, PairResult &out)
@@ -166,38 +114,55 @@ static void stored_pair(const Coeffs &c, const PairState &s, const double *hist,
     out.has_torque = 0;
     return;
   }
-  const double rinv = 1.0 / r;
-  const double nv[3] = {s.del[0] * rinv, s.del[1] * rinv, s.del[2] * rinv};
+  const V3 n = (1.0 / r) * V3::load(s.del);
+  // a link on the yield plateau was left at its yield length (r - dp = ry): no cap again,
+  // the temperatures have moved on since the step
   const double reff = linked ? r - hist[H_DPL] : r;
-  // a link on the yield plateau was left at its yield length (reff = ry): no cap again, the
-  // temperatures have moved on since the step
   const double fc = central_force(c, reff);
-  const double dt[3] = {hist[H_DTX], hist[H_DTY], hist[H_DTZ]};
-  const double fdamp[3] = {hist[H_FDX], hist[H_FDY], hist[H_FDZ]};
+  const V3 t = V3::load(hist + H_DTX);
+  const V3 fdamp = V3::load(hist + H_FDX);
   // the damping force is central without tangential damping (ct = 0): no tangential part
   // made of its round-off, which would give torques the step did not apply
-  const double fdn = dot3(fdamp, nv);
-  double ftan[3];
-  for (int k = 0; k < 3; ++k) ftan[k] = (c.ct > 0.0 ? fdamp[k] - fdn * nv[k] : 0.0) + c.kt * dt[k];
+  const double fdn = dot(fdamp, n);
+  const V3 ftan = (c.ct > 0.0 ? fdamp - fdn * n : V3{0.0, 0.0, 0.0}) + c.kt * t;
   out.has_torque = c.ct > 0.0 || c.kt > 0.0;
-  const double fnorm = fdn - fc;
-  for (int k = 0; k < 3; ++k) out.f[k] = fnorm * nv[k] + ftan[k];
-  const double rsum = s.radi + s.radj;
-  const double qi = rsum > 0.0 ? r * s.radi / rsum : 0.5 * r;
-  double nxf[3];
-  cross3(nv, ftan, nxf);
-  for (int k = 0; k < 3; ++k) {
-    out.ti[k] = qi * nxf[k];
-    out.tj[k] = (r - qi) * nxf[k];
-  }
+  ((fdn - fc) * n + ftan).store(out.f);
+  const double qi = contact_arm(r, s.radi, s.radj);
+  const A3 tn = cross(n, ftan);
+  (qi * tn).store(out.ti);
+  ((r - qi) * tn).store(out.tj);
   out.fcentral = fc;
-  out.epot = central_energy(c, reff) + 0.5 * c.kt * dot3(dt, dt);
+  out.epot = central_energy(c, reff) + spring_energy(c, dot(t, t));
   out.active = 1;
 }
 
+/* ----------------------------------------------------------------------
+   the law of one step; a pair of the central loop case that stays in its state
+   takes the loop's inline case (the same kernels, fewer branches)
+------------------------------------------------------------------------- */
+
 void compute_pair(const Coeffs &c, const PairState &s, double *hist, PairResult &out)
 {
-  if (c.central_only && !s.setup && central_pair(c, s, hist, out)) return;
+  if (c.loop_case == LOOP_CENTRAL && !s.setup) {
+    InlineResult<false> res;
+    const V3 del = V3::load(s.del);
+    const V3 dv = V3::load(s.vj) - V3::load(s.vi);
+    const bool linked = hist[H_LINK] > 0.5;
+    if (central_case<Slots<NHIST>>(c, linked, del, s.r, 1.0 / s.r, dv, s.dt, s.need_energy,
+                                   [&] { return s.temp; }, hist, res)) {
+      res.f.store(out.f);
+      for (int k = 0; k < 3; ++k) out.ti[k] = out.tj[k] = 0.0;
+      out.fcentral = lj12_force(c, c.r0 * res.rinv);
+      out.epot = res.epot;
+      out.ediss = res.ediss;
+      out.event = EV_NONE;
+      out.linked = linked ? 1 : 0;
+      out.active = 1;
+      out.has_torque = 0;
+      hist[H_DTX] = hist[H_DTY] = hist[H_DTZ] = 0.0;
+      return;
+    }
+  }
   compute_pair_general(c, s, hist, out);
 }
 
@@ -216,36 +181,24 @@ void compute_pair_general(const Coeffs &c, const PairState &s, double *hist, Pai
   bool linked = hist[H_LINK] > 0.5;
   double dp = hist[H_DPL];
   double gpl = hist[H_GPL];
-  double dt[3] = {hist[H_DTX], hist[H_DTY], hist[H_DTZ]};
-  const double fdprev[3] = {hist[H_FDX], hist[H_FDY], hist[H_FDZ]};
-  const double espring_old = 0.5 * c.kt * dot3(dt, dt);
+  V3 t = V3::load(hist + H_DTX);
+  const V3 fdprev = V3::load(hist + H_FDX);
+  const double espring_old = spring_energy(c, dot(t, t));
 
   // unit normal from i to j and the relative velocity at the contact point (Eq. 6)
   const double rinv = 1.0 / r;
-  const double nv[3] = {s.del[0] * rinv, s.del[1] * rinv, s.del[2] * rinv};
-  const double rsum = s.radi + s.radj;
-  const double qi = rsum > 0.0 ? r * s.radi / rsum : 0.5 * r;
+  const V3 n = rinv * V3::load(s.del);
+  const double qi = contact_arm(r, s.radi, s.radj);
   const double qj = r - qi;
-  double w[3], wxn[3];
-  for (int k = 0; k < 3; ++k) w[k] = qj * s.wj[k] + qi * s.wi[k];
-  cross3(w, nv, wxn);
-  double vs[3];
-  for (int k = 0; k < 3; ++k) vs[k] = s.vj[k] - s.vi[k] - wxn[k];
-  const double vnn = dot3(vs, nv);
-  double vt[3];
-  for (int k = 0; k < 3; ++k) vt[k] = vs[k] - vnn * nv[k];
+  const V3 dv = V3::load(s.vj) - V3::load(s.vi);
+  const V3 vs = contact_velocity(dv, A3::load(s.wi), A3::load(s.wj), qi, qj, n);
+  const double vn = dot(vs, n);
+  const V3 vt = vs - vn * n;
 
-  // velocity Verlet applies a force in two half kicks, one on each side of
-  // the force evaluation; the work of a damping force F over both is exactly
-  // F . (v_before + v_after) / 2 dt. The first half is tallied now with this
-  // step's force, the second with the next step's velocity (wprev). At the
-  // start of a run the stored force carries weight 1/2 and v is the full-step
-  // velocity, so that the first kick is also exact.
-  // A damping force with no tangential part (ct = 0) acts through both centres and
-  // exerts no torque: its work is done on the translational velocities alone.
-  double dv[3];
-  for (int k = 0; k < 3; ++k) dv[k] = s.vj[k] - s.vi[k];
-  const double wprev = s.setup ? 0.0 : 0.5 * s.dt * dot3(fdprev, c.ct > 0.0 ? vs : dv);
+  // the second half kick of the previous step's damping force (half_kick_work). At the
+  // start of a run there is none: the stored force carries weight 1/2 and v is the
+  // full-step velocity, so that the first kick is also exact
+  const double wprev = s.setup ? 0.0 : previous_damping_work(c, s.dt, fdprev, vs, dv);
   const double dinc = s.setup ? 0.0 : s.dt;
 
   // Table I: an unlinked pair links only when r <= rmin
@@ -259,7 +212,7 @@ void compute_pair_general(const Coeffs &c, const PairState &s, double *hist, Pai
   // kick), so the energy it leaves behind is U at the midpoint of the drift
   // (second order in dt; U at the end of the drift would be first order)
   if (linked && r > c.rmax) {
-    out.ediss += central_energy(c, r - dp - 0.5 * vnn * dinc) + espring_old + wprev;
+    out.ediss += central_energy(c, r - dp - 0.5 * vn * dinc) + espring_old + wprev;
     out.event = EV_BREAK_TENSION;
     zero_history(hist);
     out.linked = 0;
@@ -276,48 +229,34 @@ void compute_pair_general(const Coeffs &c, const PairState &s, double *hist, Pai
     return;
   }
 
-  // tangential spring: carry the elastic displacement into the current tangent
-  // plane with its magnitude kept, then add this step's tangential motion
+  // tangential spring: carried into the current tangent plane with its length kept,
+  // plus this step's tangential motion
   const bool spring = c.kt > 0.0 && (linked || c.mu > 0.0);
-  double mag_old = 0.0;    // the spring's elongation at the start of the step
+  const double mag_old = std::sqrt(dot(t, t));    // the spring's length at the step's start
   if (spring) {
-    const double mag2 = dot3(dt, dt);
-    mag_old = std::sqrt(mag2);
-    if (mag2 > 0.0) {
-      const double proj = dot3(dt, nv);
-      for (int k = 0; k < 3; ++k) dt[k] -= proj * nv[k];
-      const double m2 = dot3(dt, dt);
-      const double scale = m2 > 0.0 ? std::sqrt(mag2 / m2) : 0.0;
-      for (int k = 0; k < 3; ++k) dt[k] *= scale;
-    }
-    for (int k = 0; k < 3; ++k) dt[k] += vt[k] * dinc;
+    t = rotate_spring(t, n) + dinc * vt;
   } else {
     out.ediss += espring_old;    // a spring that no longer applies lets go
-    dt[0] = dt[1] = dt[2] = 0.0;
+    t = V3{0.0, 0.0, 0.0};
   }
 
-  // shear resistance of a linked pair: elastic-perfectly-plastic in gamma = |dt| / r
+  // shear resistance of a linked pair: elastic-perfectly-plastic in gamma = |t| / r
   if (linked && spring && c.gammay >= 0.0) {
     const double lim = c.gammay * r;
-    const double mag = std::sqrt(dot3(dt, dt));
+    const double mag = std::sqrt(dot(t, t));
     if (mag > lim) {
-      const double scale = lim / mag;
-      // the slip dissipates the spring force over it, which went from kt |dt_old| to the cap
-      // kt lim in the step: the trapezoid (as the two half kicks apply it; the cap alone at
-      // the end of the step would make the ledger first order where the cap changes)
-      out.ediss += 0.5 * c.kt * (mag_old + lim) * (mag - lim);
-      for (int k = 0; k < 3; ++k) dt[k] *= scale;
+      out.ediss += slip_spring(c, t, mag, mag_old, lim);
       gpl += (mag - lim) * rinv;
       if (c.gammares >= 0.0 && gpl > c.gammares) {
         // broken by shear: release the bond's energy less what the unlinked
         // contact keeps (the repulsive branch, if still in contact)
-        const double elinked = central_energy(c, r - dp) + 0.5 * c.kt * lim * lim;
+        const double elinked = central_energy(c, r - dp) + spring_energy(c, lim * lim);
         const double eunlinked = r <= c.r0 ? central_energy(c, r) : 0.0;
         out.ediss += elinked - eunlinked;
         out.event = EV_BREAK_SHEAR;
         linked = false;
         dp = gpl = 0.0;
-        dt[0] = dt[1] = dt[2] = 0.0;
+        t = V3{0.0, 0.0, 0.0};
         if (r > c.r0) {
           out.ediss += wprev;
           zero_history(hist);
@@ -351,59 +290,40 @@ void compute_pair_general(const Coeffs &c, const PairState &s, double *hist, Pai
     epot = central_energy(c, r);
   }
 
-  const double fdn = central_damping(c, linked, vnn, fc);
+  const double fdn = central_damping(c, linked, vn, fc);
 
   // Coulomb friction of an unlinked contact caps its spring at mu |F_n|
   if (!linked && spring) {
     double fnormal = fc - fdn;    // repulsive normal force on the pair (>= 0 when limited)
     if (fnormal < 0.0) fnormal = 0.0;
     const double lim = c.mu * fnormal / c.kt;
-    const double mag = std::sqrt(dot3(dt, dt));
-    if (mag > lim) {
-      // Coulomb slip: the trapezoid of the spring force over the slip, as for shear yield
-      out.ediss += 0.5 * c.kt * (mag_old + lim) * (mag - lim);
-      const double scale = mag > 0.0 ? lim / mag : 0.0;
-      for (int k = 0; k < 3; ++k) dt[k] *= scale;
-    }
+    const double mag = std::sqrt(dot(t, t));
+    if (mag > lim) out.ediss += slip_spring(c, t, mag, mag_old, lim);
   }
 
-  // damping at the contact point, Eqs. (6) and (14); its dissipation is the
-  // work of the half kicks of this and last step's damping force (see wprev)
-  double fdamp[3];
-  // (the damping force applied, limited or not, is the one tallied and stored)
-  for (int k = 0; k < 3; ++k) fdamp[k] = fdn * nv[k] + c.ct * vt[k];
-  const double wfirst = (s.setup ? 0.25 : 0.5) * s.dt * dot3(fdamp, vs);
-  out.ediss += wprev + wfirst;
-  if (s.setup)
-    for (int k = 0; k < 3; ++k) fdamp[k] *= 0.5;
+  // damping at the contact point, Eqs. (6) and (14): the force applied (limited or not) is
+  // the one tallied and stored; at the start of a run with weight 1/2 (see wprev)
+  V3 fdamp = fdn * n + c.ct * vt;
+  if (s.setup) fdamp = 0.5 * fdamp;
+  out.ediss += wprev + half_kick_work(s.dt, fdamp, vs);
 
   // assemble: force on i, torques from the tangential part
-  double ftan[3];
-  for (int k = 0; k < 3; ++k) ftan[k] = c.ct * vt[k] + c.kt * dt[k];
-  const double fnorm = fdn - fc;
-  for (int k = 0; k < 3; ++k) out.f[k] = fnorm * nv[k] + ftan[k];
-  double nxf[3];
-  cross3(nv, ftan, nxf);
-  for (int k = 0; k < 3; ++k) {
-    out.ti[k] = qi * nxf[k];
-    out.tj[k] = qj * nxf[k];
-  }
+  const V3 ftan = c.ct * vt + c.kt * t;
+  ((fdn - fc) * n + ftan).store(out.f);
+  const A3 tn = cross(n, ftan);
+  (qi * tn).store(out.ti);
+  (qj * tn).store(out.tj);
 
-  epot += 0.5 * c.kt * dot3(dt, dt);
   out.fcentral = fc;
-  out.epot = epot;
+  out.epot = epot + spring_energy(c, dot(t, t));
   out.linked = linked ? 1 : 0;
   out.active = 1;
 
   hist[H_LINK] = linked ? 1.0 : 0.0;
-  hist[H_DTX] = dt[0];
-  hist[H_DTY] = dt[1];
-  hist[H_DTZ] = dt[2];
+  t.store(hist + H_DTX);
   hist[H_DPL] = dp;
   hist[H_GPL] = gpl;
-  hist[H_FDX] = fdamp[0];
-  hist[H_FDY] = fdamp[1];
-  hist[H_FDZ] = fdamp[2];
+  fdamp.store(hist + H_FDX);
 }
 
 }    // namespace DM2

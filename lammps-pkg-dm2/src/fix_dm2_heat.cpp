@@ -38,7 +38,6 @@
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
-using MathConst::MY_PI4;
 
 static constexpr double CV_SI_LO = 50.0, CV_SI_HI = 20000.0;
 
@@ -183,7 +182,7 @@ void FixDM2Heat::init()
     if (dmax > 0.0 && mmin < 1.0e300 && rmin < 1.0e300) {
       const int dim3 = domain->dimension == 3;
       const double z = dim3 ? 12.0 : 6.0;
-      const double area = dim3 ? MY_PI4 * dmax * dmax : dmax;
+      const double area = DM2::section_area(dmax, dim3);
       const double gmax = lambda * area / rmin;
       const double dtmax = cv * mmin / (z * gmax);
       if (comm->me == 0)
@@ -252,8 +251,8 @@ void FixDM2Heat::update_temperature(int conduct)
 
   // the conducted heat of the step was tallied by the pair loop (request_conduction);
   // in the setup (conduct = 0) only the dissipation of the first half kick counts
-  const double *heat = (conduct && lambda > 0.0) ? pair->heat_atom : nullptr;
-  const double *ediss = pair->ediss_atom;
+  const double *heat = (conduct && lambda > 0.0) ? pair->tally->heat : nullptr;
+  const double *ediss = pair->tally->dissipated;
   for (int i = 0; i < nlocal; i++)
     if (mask[i] & groupbit)
       temperature[i] += (ediss[i] + (heat ? heat[i] : 0.0)) / (cv * rmass[i]);
