@@ -25,15 +25,17 @@ and on 2 MPI ranks (--np2, default dm2_paper, dm2_full, and lj, gran as the refe
 the machine allows: mpirun --bind-to core, --bind). For each run: time per
 atom-step of the Pair section (Pair + Bond for BPM) and of the whole step (Loop time), the
 sections of LAMMPS's "MPI task timing breakdown", LAMMPS's "Per MPI rank memory allocation"
-and the max RSS of the largest process.
+and the max RSS of rank 0 (`info memory`).
 
 Before the timings, the forces of pair dm2 are checked against an independent numpy
 computation (bench/forcecheck.py, the check the optimiser reuses).
 
     source env.sh
-    python bench/run_bench.py                      # full benchmark: minutes on 2 cores
-    python bench/run_bench.py --quick              # 1e4 and 1e5, 200 steps, 1 round
-    python bench/run_bench.py --sizes 1e5 --rounds 3 --out bench/results_1e5.json
+    python bench/run_bench.py                      # full benchmark -> bench/results.json
+    python bench/run_bench.py --quick --out /tmp/quick.json   # 1e4 and 1e5, 200 steps, 1 round
+    python bench/run_bench.py --merge a.json b.json --out bench/results.json
+    python bench/run_bench.py --report             # the tables of bench/README.md, from
+                                                   # bench/results.json (markdown)
 """
 
 import argparse
@@ -109,6 +111,15 @@ TARGETS = {
     "speedup_2ranks": ("dm2 paper 2-rank speed-up (Loop 1 rank / Loop 2 ranks)", ">=", 1.8),
     "speedup_2ranks_full": ("dm2 full+heat 2-rank speed-up", ">=", 1.8),
     "bytes_per_element": ("dm2 full+heat memory per element (bytes)", "<=", 1024.0),
+}
+# column heads of the targets in --report's markdown
+TARGET_HEADS = {
+    "paper_pair_vs_lj": "paper Pair / lj/cut",
+    "paper_pair_vs_gran": "paper Pair / gran",
+    "full_step_vs_gran": "full step / gran step",
+    "speedup_2ranks": "paper 2-rank speed-up",
+    "speedup_2ranks_full": "full 2-rank speed-up",
+    "bytes_per_element": "full bytes/element (LAMMPS)",
 }
 
 
@@ -547,6 +558,153 @@ def fmt_ratios(rows, summary):
     return "\n".join(lines)
 
 
+def _n(natoms):
+    return f"{natoms:,}"
+
+
+def _mdtable(head, rows):
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def provenance(res, path):
+    """Where the figures of a results file come from: lines of text (markdown)."""
+    metas = res["meta"].get("merged") or [res["meta"]]
+    lines = []
+    for m in metas:
+        plugin = m.get("plugin") or {}
+        base = m.get("baseline_plugin") or {}
+        git = m.get("git") or {}
+        dirty = " (lammps-pkg-dm2/src modified)" if git.get("src_dirty") else ""
+        lines.append(f"- {m.get('date')}" + (f" ({m['file']})" if m.get("file") else "")
+                     + f": `{m.get('command')}`; git {git.get('head')}{dirty}, "
+                     f"plugin sha256 {plugin.get('sha256')}"
+                     + (f", baseline plugin sha256 {base.get('sha256')}" if base else "")
+                     + f"; LAMMPS {m.get('lammps_version')}; {m.get('cpu')}, "
+                     f"{m.get('ncpus')} CPUs")
+        if m.get("polycrystal"):
+            pc = m["polycrystal"]
+            lines.append(f"  polycrystal: {pc['file']['path']} ({_n(pc['elements'])} elements, "
+                         f"sha256 {pc['file']['sha256']})")
+    return lines
+
+
+def fmt_markdown(res, path):
+    """The tables of bench/README.md ("Current figures") from a results file."""
+    stat = res["meta"].get("stat", "min")
+    summary = summarise(res["runs"], stat)
+    rows = ratios(summary)
+    out = [f"Figures of `{path}`, {stat} over "
+           f"{'/'.join(str(r) for r in sorted({s['rounds'] for s in summary}))} round(s) of "
+           f"each configuration; other processes used at most "
+           f"{max(r['busy_before'] for r in res['runs']):.2f} CPUs just before a run.", ""]
+    out += provenance(res, path)
+    checks = res.get("force_check") or []
+    if checks:
+        out += ["", "Checks: " + "; ".join(
+            f"{'fast path' if c.get('kind') == 'fastpath' else 'forces'} {c['model']} "
+            f"{c['max_rel']:.1e} {'PASS' if c['passed'] else 'FAIL'}" for c in checks)
+            + f" (tolerance {checks[0].get('tol', 1e-10):.0e})."]
+    else:
+        out += ["", "Checks: none in this file (--no-check)."]
+    for n in res.get("notes") or []:
+        out.append(f"Note: {n}")
+    if not res.get("complete", True):
+        out.append(f"Note: a benchmark cut short ({len(res['runs'])} runs).")
+
+    cases = sorted({(s["geometry"], s["natoms"]) for s in summary},
+                   key=lambda c: (c[0] != "lattice", c[1]))
+    order = {c: i for i, c in enumerate(CONFIGS)}
+    cfgs = sorted({s["config"] for s in summary},
+                  key=lambda c: (order[c.split("@")[0]], c))
+    idx = {(s["geometry"], s["natoms"], s["config"], s["np"]): s for s in summary}
+
+    # 1. times
+    body = []
+    for geo, n in cases:
+        for np_ in sorted({s["np"] for s in summary if (s["geometry"], s["natoms"]) == (geo, n)}):
+            cells = []
+            for c in cfgs:
+                s = idx.get((geo, n, c, np_))
+                cells.append(f"{s['pair_ns']:.1f} / {s['step_ns']:.1f}" if s else "")
+            steps = {s["steps"] for s in summary if (s["geometry"], s["natoms"]) == (geo, n)}
+            body.append([geo, _n(n), "/".join(map(str, sorted(steps))), str(np_)] + cells)
+    out += ["", "Pair / whole step, ns per element and step:", "",
+            _mdtable(["geometry", "N", "steps", "ranks"] + [label(c) for c in cfgs], body)]
+
+    # 2. targets
+    keys = [k for k in TARGETS if any(k in r["values"] for r in rows)]
+    head = ["geometry", "N"] + [f"{TARGET_HEADS[k]} {TARGETS[k][1]} {TARGETS[k][2]:g}"
+                                for k in keys]
+    body = []
+    for r in rows:
+        body.append([r["geometry"], _n(r["natoms"])] + [
+            f"{r['values'][k]:.{0 if k.startswith('bytes') else 2}f} {r['verdicts'][k]}"
+            if k in r["values"] else "" for k in keys])
+    if keys:
+        out += ["", "Ratios against the targets (speed-up and memory judged at >= 1e5 "
+                "elements):", "", _mdtable(head, body)]
+
+    # 3. 2-rank speed-ups, dm2 and the stock styles (what the machine allows)
+    sp_cfgs = [c for c in cfgs if any(k[2] == c and k[3] == 2 for k in idx)]
+    if sp_cfgs:
+        body = []
+        for geo, n in cases:
+            cells = []
+            for c in sp_cfgs:
+                one, two = idx.get((geo, n, c, 1)), idx.get((geo, n, c, 2))
+                cells.append(f"{one['loop_s'] / two['loop_s']:.2f}" if one and two else "")
+            body.append([geo, _n(n)] + cells)
+        out += ["", "2-rank speed-up, Loop time of 1 rank / 2 ranks (the stock styles': what "
+                "the machine allows):", "",
+                _mdtable(["geometry", "N"] + [label(c) for c in sp_cfgs], body)]
+
+    # 4. memory
+    body = []
+    for geo, n in cases:
+        cells = []
+        for c in cfgs:
+            s = idx.get((geo, n, c, 1))
+            cells.append(f"{s['lammps_bytes_per_element']:.0f} / {s['max_rss_mb']:.0f}"
+                         if s else "")
+        body.append([geo, _n(n)] + cells)
+    for geo in sorted({g for g, _ in cases}):
+        mb = [marginal_bytes(summary, geo, c) for c in cfgs]
+        if any(m is not None for m in mb):
+            body.append([geo, "RSS slope"] + [f"{m:.0f}" if m is not None else "" for m in mb])
+    out += ["", "Memory, 1 rank: bytes per element by LAMMPS's count / max RSS of the process "
+            "(MB); RSS slope: bytes per element between the smallest and largest size:", "",
+            _mdtable(["geometry", "N"] + [label(c) for c in cfgs], body)]
+
+    # 5. against a baseline plugin
+    if any(r.get("vs_baseline") for r in rows):
+        names = sorted({k for r in rows for k in r["vs_baseline"]})
+        body = [[r["geometry"], _n(r["natoms"])] + [
+            f"{r['vs_baseline'][k]['pair']:.2f} / {r['vs_baseline'][k]['step']:.2f}"
+            if k in r["vs_baseline"] else "" for k in names] for r in rows]
+        out += ["", "This plugin / the baseline plugin, Pair / whole step:", "",
+                _mdtable(["geometry", "N"] + names, body)]
+    return "\n".join(out)
+
+
+def show_report(args):
+    """--report: the tables of a results file, no runs."""
+    path = Path(args.report)
+    res = json.loads(path.read_text())
+    try:
+        shown = str(path.resolve().relative_to(REPO))
+    except ValueError:
+        shown = str(path)
+    if args.format == "markdown":
+        print(fmt_markdown(res, shown))
+    else:
+        print("\n".join(provenance(res, shown)))
+        report(res["runs"], res.get("force_check") or [], res.get("notes") or [],
+               res["meta"].get("stat", "min"), "the rounds of each")
+    return 0
+
+
 # ------------------------------------------------------------------------------------------
 # driver
 
@@ -695,7 +853,15 @@ def main(argv=None):
     ap.add_argument("--merge", nargs="+", metavar="JSON",
                     help="no runs: print the table and ratios of the runs of these results files "
                     "together (e.g. a 1e6 run made separately), write them to --out")
+    ap.add_argument("--report", nargs="?", const=str(HERE / "results.json"), metavar="JSON",
+                    help="no runs: print the tables of a results file (default "
+                    "bench/results.json): those of bench/README.md")
+    ap.add_argument("--format", choices=["markdown", "text"], default="markdown",
+                    help="--report: markdown (the README's tables, default) or text (the full "
+                    "table with LAMMPS's sections and every ratio, as after a benchmark)")
     args = ap.parse_args(argv)
+    if args.report:
+        return show_report(args)
     if args.merge:
         return merge(args)
 
