@@ -784,7 +784,8 @@ def merge(args):
         runs += res["runs"]
         checks += res["force_check"]
         notes += res["notes"]
-        metas.append(dict(file=f, **res["meta"]))
+        # a merged file brings the metas of its pieces
+        metas += res["meta"].get("merged") or [dict(file=f, **res["meta"])]
     plugins = {(m.get("plugin") or {}).get("sha256") for m in metas}
     if len(plugins) > 1:
         notes.append(f"the merged files ran different plugins: {sorted(map(str, plugins))}")
