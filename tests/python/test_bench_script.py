@@ -3,15 +3,20 @@
 Tiny runs only (a few hundred elements, 20 steps): these tests prove that the script runs every
 configuration, parses LAMMPS's timing breakdown and writes its JSON, and that the dm2 forces
 agree with the independent numpy computation of bench/forcecheck.py. No timing is asserted.
+The report mode (--report) is run on the committed bench/results.json: its tables are those of
+bench/README.md, and --merge keeps them.
 """
 
 import json
+import re
 import subprocess
 import sys
 
 import pytest
 
 BENCH_CONFIGS = {"dm2_paper", "dm2_full", "lj", "gran", "bpm"}
+README_BLOCK = re.compile(r"<!-- python bench/run_bench.py --report -->\n(.*?)\n<!-- end -->",
+                          re.S)
 
 
 @pytest.fixture(scope="module")
@@ -30,6 +35,63 @@ def run_bench(repo_root, env, tmp_path, *extra):
     proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, f"{' '.join(cmd)}:\n{proc.stdout[-4000:]}\n{proc.stderr[-3000:]}"
     return proc.stdout, json.loads(out.read_text())
+
+
+def bench_report(repo_root, *args):
+    """stdout of `run_bench.py --report ...` (no LAMMPS run)."""
+    cmd = [sys.executable, str(repo_root / "bench" / "run_bench.py"), "--report", *args]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120, cwd=repo_root)
+    assert proc.returncode == 0, f"{' '.join(cmd)}:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"
+    return proc.stdout
+
+
+def test_bench_keeps_one_results_file(repo_root):
+    """bench/ has one results file, run_bench.py's default --out (history is in git)."""
+    assert [p.name for p in (repo_root / "bench").glob("*.json")] == ["results.json"]
+
+
+def test_report_tables_of_results_json(repo_root):
+    """--report (default bench/results.json) prints a row for every geometry, size and rank
+    count measured, a column for every configuration, and the ratios with their verdicts."""
+    res = json.loads((repo_root / "bench" / "results.json").read_text())
+    text = bench_report(repo_root)
+    assert text.startswith("Figures of `bench/results.json`")
+    tables = [t for t in text.split("\n\n") if t.startswith("| geometry")]
+    assert len(tables) >= 4      # times, targets, 2-rank speed-ups, memory
+    times = tables[0].splitlines()
+    configs = {r["config"] for r in res["runs"]}       # with the [base] variants, if any
+    assert all(f" {n} " in times[0] for n in ("dm2 paper", "dm2 full+heat", "lj/cut"))
+    assert times[0].count("|") - 1 == 4 + len(configs)
+    cases = {(r["geometry"], r["natoms"], r["np"]) for r in res["runs"]}
+    assert len(times) == 2 + len(cases)
+    for geo, n, np_ in cases:
+        assert any(ln.startswith(f"| {geo} | {n:,} |") and f"| {np_} |" in ln for ln in times)
+    targets = tables[1]
+    assert "paper Pair / lj/cut <= 2" in targets and ("PASS" in targets or "MISS" in targets)
+    text_full = bench_report(repo_root, "--format", "text")
+    assert "Headline ratios" in text_full and "Modify" in text_full
+
+
+def test_readme_tables_are_the_report(repo_root):
+    """bench/README.md shows the tables of `run_bench.py --report`, as that command prints them
+    now: after re-measuring, paste its output between the markers."""
+    readme = (repo_root / "bench" / "README.md").read_text()
+    (block,) = README_BLOCK.findall(readme)
+    assert block.strip() == bench_report(repo_root).strip()
+
+
+def test_merge_keeps_the_figures(repo_root, tmp_path):
+    """--merge of the results file writes a file whose tables are the same (only the header of
+    where they come from changes)."""
+    merged = tmp_path / "merged.json"
+    cmd = [sys.executable, str(repo_root / "bench" / "run_bench.py"), "--merge",
+           str(repo_root / "bench" / "results.json"), "--out", str(merged)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+
+    def tables(text):
+        return text[text.index("Pair / whole step"):]
+    assert tables(bench_report(repo_root, str(merged))) == tables(bench_report(repo_root))
 
 
 @pytest.mark.parametrize("model", ["paper", "full"])
