@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .copper import COPPER, element_mass
 from .hugoniot import Hugoniot
 
 REPO = Path(__file__).resolve().parents[2]
@@ -187,15 +188,15 @@ def table(target, alpha, velocities, orients, workdir, quiet=False, **run_kw):
     return rows
 
 
-def spall(alpha, rho0=8930.0, strain_rate=2.0e6, ncell=(8, 12), orient="bond"):
+def spall(alpha, rho0=COPPER.rho0, strain_rate=2.0e6, ncell=(8, 12), orient="bond"):
     """Uniaxial tension (uniaxial strain) of the aligned crystal along the impact direction until
     the first link breaks at rmax: the stress just before, virial (continuum) and Eq. (1)."""
     import lammps
 
     lat = ("a1 1.7320508075688772 0 0 a2 0 1 0" if orient == "bond"
            else "a1 1 0 0 a2 0 1.7320508075688772 0")
-    d = 1.0e-6
-    mass = rho0 * math.sqrt(3.0) / 2.0 * d * d
+    d = COPPER.d
+    mass = element_mass(rho0, d)
     lmp = lammps.lammps(cmdargs=["-nocite", "-log", "none", "-screen", "none"])
     try:
         lmp.commands_string(f"""
@@ -210,8 +211,8 @@ create_box 1 box
 create_atoms 1 box
 set type 1 mass {mass}
 set type 1 diameter {d}
-pair_style dm2 {1.1 * d} link/init {1.005 * d}
-pair_coeff 1 1 {alpha} 1 2 {d} {0.9 * d} {1.01 * d} 0.0
+pair_style dm2 {COPPER.cutoff} link/init {COPPER.rlink}
+pair_coeff 1 1 {alpha} 1 2 {d} {COPPER.rmin} {COPPER.rmax} 0.0
 neighbor {0.2 * d} bin
 fix nve all nve/sphere disc
 fix 2d all enforce2d
@@ -299,9 +300,12 @@ def main(argv=None):
         description="Fit the DM2 alpha to a material's Hugoniot by aligned single-crystal "
                     "impacts (inputs/hugoniot.in), tabulate the result, compare with Table II's "
                     "alpha, and check the spall strength.")
-    ap.add_argument("--c0", type=float, default=3940.0, help="target bulk sound speed (m/s)")
-    ap.add_argument("--s", type=float, default=1.489, help="target Hugoniot slope")
-    ap.add_argument("--rho0", type=float, default=8930.0, help="density (kg/m^3)")
+    ap.add_argument("--c0", type=float, default=COPPER.c0,
+                    help="target bulk sound speed (m/s; default copper.in's)")
+    ap.add_argument("--s", type=float, default=COPPER.s,
+                    help="target Hugoniot slope (default copper.in's)")
+    ap.add_argument("--rho0", type=float, default=COPPER.rho0,
+                    help="density (kg/m^3; default copper.in's)")
     ap.add_argument("--fit", type=float, nargs="+", default=[89.0, 175.0, 250.0],
                     help="particle velocities of the fit (m/s)")
     ap.add_argument("--table", type=float, nargs="+",

@@ -17,15 +17,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-
-def repo_root(start=None):
-    """The repository root: the first folder up from ``start`` (default: cwd) with inputs/ and
-    tools/, else the one this package sits in."""
-    here = Path(start or os.getcwd()).resolve()
-    for d in (here, *here.parents):
-        if (d / "inputs").is_dir() and (d / "tools").is_dir():
-            return d
-    return Path(__file__).resolve().parents[2]
+from .repo import repo_root
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,7 @@
 """Copper's Hugoniot, the jump conditions and Grady's viscosity (SI units).
 
-The numbers the paper compares with (Section IV, ``lammps-pkg-dm2/doc/model.md`` §7):
+The numbers the paper compares with (Section IV, ``lammps-pkg-dm2/doc/model.md`` §7), read
+from ``inputs/copper.in`` (:mod:`dm2tools.copper`):
 
 * linear shock-speed law ``U_s = c0 + s u_p`` (Steinberg: rho0 = 8930 kg/m^3, c0 = 3940 m/s,
   s = 1.489);
@@ -15,15 +16,18 @@ specimen's initial motion, is the impact velocity itself: ``u_p = v``.
 
 from dataclasses import dataclass
 
+from .copper import COPPER as _CU
+
 
 @dataclass(frozen=True)
 class Hugoniot:
-    """Linear U_s-u_p Hugoniot of a material and the quantities derived from it."""
+    """Linear U_s-u_p Hugoniot of a material and the quantities derived from it (default:
+    copper, as inputs/copper.in has it)."""
 
-    rho0: float = 8930.0      # kg/m^3
-    c0: float = 3940.0        # m/s
-    s: float = 1.489          # 1
-    grady_k: float = 271.4    # GPa^2 Pa s  (eta = k / p_GPa^2)
+    rho0: float = _CU.rho0         # kg/m^3
+    c0: float = _CU.c0             # m/s
+    s: float = _CU.s               # 1
+    grady_k: float = _CU.grady_k   # GPa^2 Pa s  (eta = k / p_GPa^2)
 
     def shock_speed(self, up):
         """U_s = c0 + s u_p (m/s)."""

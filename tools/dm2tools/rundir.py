@@ -35,6 +35,7 @@ import numpy as np
 import MDAnalysis as mda
 from MDAnalysis.coordinates.LAMMPS import DumpReader
 
+from .copper import break_distance, element_mass
 from .hugoniot import Hugoniot
 
 #: columns of the impact dumps the analyses read beyond id, x, y, z, vx, vy, vz
@@ -118,10 +119,11 @@ class RunParams:
     PAPER_GRAIN_DIAMETER = 12e-6
 
     def __post_init__(self):
+        # the decks' own: copper.in's formulas of the run's d and rho0
         if self.rmax is None:
-            self.rmax = 1.01 * self.d
+            self.rmax = break_distance(self.d)
         if self.mass is None:
-            self.mass = self.rho0 * np.sqrt(3.0) / 2.0 * self.d ** 2
+            self.mass = element_mass(self.rho0, self.d)
 
     @property
     def impact_time(self):

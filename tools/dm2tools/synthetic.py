@@ -23,8 +23,10 @@ from pathlib import Path
 
 import numpy as np
 
-D = 1e-6
-MASS = 8930.0 * math.sqrt(3.0) / 2.0 * D * D
+from .copper import COPPER
+
+D = COPPER.d
+MASS = COPPER.mass
 
 DUMP_COLUMNS = ("id", "mol", "type", "x", "y", "z", "vx", "vy", "vz", "omegaz", "temp",
                 "sxx", "sxy", "syx", "syy", "press", "links")
@@ -120,7 +122,7 @@ def write_fs_grains(path, steps, grains, vy, counts=None):
 
 #: copper and the 1 um elements, the run.json keys every analysis needs besides v, dt,
 #: dump_every, n_steps, width and y_wall (see dm2tools.rundir.REQUIRED_KEYS)
-MATERIAL_KEYS = {"d": D, "rho0": 8930.0, "c0": 3940.0, "s": 1.489}
+MATERIAL_KEYS = {"d": D, "rho0": COPPER.rho0, "c0": COPPER.c0, "s": COPPER.s}
 
 
 def write_complete(path, last_step, resumed=0):
@@ -300,7 +302,7 @@ def demo_run(path, v=89.0, us=4000.0, nx=48, ny=40, n_grains=40, sigma_fs=6.0, n
     write_run_json(path / "run.json", v=v, seed=seed, dt=dt, dump_every=every,
                    n_steps=n_steps, fs_every=10, width=width, length=length,
                    y_wall=float(y_wall), n_elements=int(spec.sum()), n_grains=n_grains,
-                   d=D, rho0=8930.0, c0=3940.0, s=1.489, eta=25.9)
+                   eta=COPPER.cn(v), **MATERIAL_KEYS)
     if write_fs:
         fs_steps = np.arange(0, n_steps + 1, 10)
         ts = fs_steps * dt
@@ -313,7 +315,7 @@ def demo_run(path, v=89.0, us=4000.0, nx=48, ny=40, n_grains=40, sigma_fs=6.0, n
                    boxsize=[width, 1.0])
     ev = {c: [] for c in ("time", "id1", "id2", "x", "y", "z", "gb", "kind")}
     for a in ejected:
-        for b in tree.query_ball_point([np.mod(pos0[a, 0], width), pos0[a, 1]], 1.01e-6):
+        for b in tree.query_ball_point([np.mod(pos0[a, 0], width), pos0[a, 1]], COPPER.rmax):
             if b != a and b not in ejected:
                 ev["time"].append(t_ej + 0.1e-9)
                 ev["id1"].append(a + 1)
@@ -342,12 +344,14 @@ STRESS_FREE = ("sxx", "sxy", "syx", "syy", "press", "temp", "omegaz")
 #: A small real DM2 run with the impact decks' outputs (run.json written by the deck).
 #: Variables: v (m/s), seed, out (directory, must exist), steps; a specimen 20 x 41.6 um of
 #: 16 single-crystal blocks 5 x 10.5 um (molecule ids 1-16) on two rows of frozen wall elements.
-TINY_DECK = r'''# tiny impact: dm2tools' own test deck (not one of the paper's runs)
+#: Copper's numbers are those of inputs/copper.in (:data:`dm2tools.copper.COPPER`, C_n at
+#: 89 m/s whatever v); alpha is the deck's own (53.4 mJ/m, an earlier calibration).
+_TINY_DECK = r'''# tiny impact: dm2tools' own test deck (not one of the paper's runs)
 variable v     index 89.0
 variable seed  index 1
 variable out   index .
 variable steps index 2000
-variable d     equal 1.0e-6
+variable d     equal @d@
 units           si
 dimension       2
 boundary        p s p
@@ -360,13 +364,13 @@ region          box block 0 20 0 24 -0.5 0.5
 create_box      1 box
 create_atoms    1 box
 fix             props all property/atom mol temperature ghost yes
-set             type 1 mass 7.734e-9
+set             type 1 mass @mass@
 set             type 1 diameter ${d}
 set             group all temperature 300
 variable        grain atom 1+floor(x/5.0e-6)+4*floor(y/10.5e-6)
 set             group all mol v_grain
-pair_style      dm2 1.1e-6 link/init 1.005e-6
-pair_coeff      1 1 53.4e-3 1 2 1e-6 0.9e-6 1.01e-6 25.9
+pair_style      dm2 @cutoff@ link/init @rlink@
+pair_coeff      1 1 53.4e-3 1 2 @d@ @rmin@ @rmax@ @cn@
 neighbor        2e-7 bin
 neigh_modify    delay 0 every 1 check yes
 region          wall block INF INF INF 1.2e-6 INF INF units box
@@ -395,9 +399,9 @@ dump            d all custom 50 ${out}/dump.lammpstrj.gz id mol type x y z vx vy
 dump_modify     d colname c_pt temp colname c_s[1] sxx colname c_s[2] sxy colname c_s[3] syx &
                 colname c_s[4] syy colname c_s[5] press colname c_a[1] links
 print           """{"v": ${v}, "seed": ${seed}, "dt": 1e-11, "dump_every": 50, "fs_every": 10,
- "n_steps": ${steps}, "checkpoint_every": 0, "d": 1e-06,
+ "n_steps": ${steps}, "checkpoint_every": 0, "d": @d@,
  "width": 2e-05, "length": 4.04e-05, "y_wall": 1.2e-06, "n_elements": 940, "n_grains": 16,
- "rho0": 8930, "c0": 3940, "s": 1.489, "eta": 25.9}""" file ${out}/run.json screen no
+ "rho0": @rho0@, "c0": @c0@, "s": @s@, "eta": @cn@}""" file ${out}/run.json screen no
 timestep        1e-11
 thermo          500
 run             ${steps}
@@ -405,3 +409,15 @@ print           """{"complete": true, "last_step": $(step), "resumed": 0}""" &
                 file ${out}/complete.json.tmp screen no
 shell           mv ${out}/complete.json.tmp ${out}/complete.json
 '''
+
+
+def _copper_deck(text):
+    values = {"d": COPPER.d, "mass": COPPER.mass, "cutoff": COPPER.cutoff,
+              "rlink": COPPER.rlink, "rmin": COPPER.rmin, "rmax": COPPER.rmax,
+              "cn": COPPER.cn(89.0), "rho0": COPPER.rho0, "c0": COPPER.c0, "s": COPPER.s}
+    for name, value in values.items():
+        text = text.replace(f"@{name}@", repr(value))
+    return text
+
+
+TINY_DECK = _copper_deck(_TINY_DECK)
