@@ -20,6 +20,7 @@ from matplotlib.collections import EllipseCollection, LineCollection  # noqa: E4
 from matplotlib.patches import Circle, Rectangle  # noqa: E402
 from scipy.spatial import cKDTree  # noqa: E402
 
+from .analysis.base import snapshot_time  # noqa: E402
 from .analysis.vortices import grid_velocity  # noqa: E402
 from .rundir import wrap_periodic  # noqa: E402
 
@@ -91,7 +92,8 @@ def velocity_field(analysis, folder, time=None):
     """
     run, ref, p = analysis.run, analysis.run.reference, analysis.run.params
     vort = analysis.analyses.get("vortices")
-    time = time if time is not None else (vort.time_of_interest if vort else 14e-9)
+    time = time if time is not None else (vort.time_of_interest if vort
+                                          else snapshot_time(p.v))
     i, fr = _snapshot(analysis, time)
     sel = ref.specimen
     pos = fr.pos[sel]

@@ -27,6 +27,7 @@ import gzip
 import json
 import zlib
 import warnings
+import weakref
 from dataclasses import dataclass, field, fields
 from functools import cached_property
 from pathlib import Path
@@ -528,16 +529,8 @@ class FrameStore:
 
     def frame(self, i, params):
         """Frame ``i`` as :meth:`Frame.from_ts` makes it from MDAnalysis's timestep."""
-        origin = self.origins[i]
-        pos = self.pos[i].astype(np.float64) + origin[:2]
-        vel = self.vel[i].astype(np.float64)
-        u = vel.copy()
-        u[:, 1] += params.v
-        step = int(self._steps[i])
-        lengths = self.lengths[i][:2].astype(np.float64)
-        box = (origin[0], origin[0] + lengths[0], origin[1], origin[1] + lengths[1])
-        return Frame(step, step * params.dt - params.impact_time, pos, vel, u, box,
-                     dict(self.data[i]))
+        return Frame.build(int(self._steps[i]), self.origins[i], self.pos[i], self.vel[i],
+                           self.lengths[i], dict(self.data[i]), params)
 
     def reference(self, params, **kwargs):
         """The :class:`Reference` of the first frame (as :func:`reference_state`)."""
@@ -562,19 +555,28 @@ class Frame:
     data: dict
 
     @classmethod
-    def from_ts(cls, ts, params, index=None):
-        sel = slice(None) if index is None else index
-        origin = ts.data.get("origin", np.zeros(3))
-        pos = ts.positions[sel, :2].astype(np.float64) + origin[:2]
-        vel = ts.velocities[sel, :2].astype(np.float64)
+    def build(cls, step, origin, positions, velocities, lengths, data, params):
+        """The frame of dump step ``step`` from the reader's arrays: ``positions`` (N, >= 2)
+        relative to the box's lower corner ``origin`` (3,), ``velocities`` (N, >= 2) in the
+        lab frame and the box ``lengths`` (>= 2,), as MDAnalysis stores them (float32);
+        ``data`` the extra columns."""
+        pos = positions[:, :2].astype(np.float64) + origin[:2]
+        vel = velocities[:, :2].astype(np.float64)
         u = vel.copy()
         u[:, 1] += params.v
-        step = int(ts.data["step"])
-        lengths = ts.dimensions[:2].astype(np.float64)
+        lengths = np.asarray(lengths[:2]).astype(np.float64)
         box = (origin[0], origin[0] + lengths[0], origin[1], origin[1] + lengths[1])
+        return cls(step, step * params.dt - params.impact_time, pos, vel, u, box, data)
+
+    @classmethod
+    def from_ts(cls, ts, params, index=None):
+        """The frame of an MDAnalysis timestep of :class:`DM2DumpReader` (``index``: of those
+        atoms only)."""
+        sel = slice(None) if index is None else index
         data = {k: np.asarray(v)[sel] for k, v in ts.data.items()
                 if isinstance(v, np.ndarray) and v.shape[:1] == (ts.n_atoms,)}
-        return cls(step, step * params.dt - params.impact_time, pos, vel, u, box, data)
+        return cls.build(int(ts.data["step"]), ts.data.get("origin", np.zeros(3)),
+                         ts.positions[sel], ts.velocities[sel], ts.dimensions, data, params)
 
     def column(self, name):
         """An extra column, or a KeyError saying that the dump does not have it."""
@@ -906,10 +908,15 @@ class RunDir:
         return int(np.argmin(np.abs(times - time)))
 
 
+#: the frame steps of each open dump reader (:func:`frame_steps`), forgotten with the reader
+_READER_STEPS = weakref.WeakKeyDictionary()
+
+
 def frame_steps(universe):
-    """Time steps of all frames of a dump Universe, from the frame headers (cached)."""
+    """Time steps of all frames of a dump Universe, from the frame headers (read once per
+    reader)."""
     traj = universe.trajectory
-    cache = getattr(traj, "_dm2_steps", None)
+    cache = _READER_STEPS.get(traj)
     if cache is None:
         opener = gzip.open if str(traj.filename).endswith(".gz") else open
         steps = []
@@ -919,7 +926,7 @@ def frame_steps(universe):
                 if line.startswith("ITEM: TIMESTEP"):
                     steps.append(int(next(lines)))
         cache = np.array(steps[: traj.n_frames], dtype=np.int64)
-        traj._dm2_steps = cache
+        _READER_STEPS[traj] = cache
     return cache
 
 

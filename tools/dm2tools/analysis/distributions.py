@@ -32,7 +32,7 @@ C of the figure at ``time`` are those whose centroids are nearest 0, l/2 and l b
 import numpy as np
 from scipy import stats
 
-from .base import Dm2Analysis, grains_of
+from .base import Dm2Analysis, grains_of, snapshot_time
 from .front import column_cells, column_fronts, column_tops
 
 
@@ -161,7 +161,7 @@ class GrainVelocityDistributions(Dm2Analysis):
         self.alpha = alpha
         self.bin_width = bin_width
         self.max_fraction = max_fraction
-        self.time = time if time is not None else (14e-9 if params.v < 170 else 18e-9)
+        self.time = time if time is not None else snapshot_time(params.v)
         self.column_width = column_width
         self.bin_height = bin_height
 
@@ -182,7 +182,7 @@ class GrainVelocityDistributions(Dm2Analysis):
         self._record_time()
         frame = self.frame()
         ref = self.reference
-        i = self._frame_index
+        i = self.frame_index
         uy = frame.u[self._idx, 1]
         n, mean, std, g1, g2 = grain_moments(self._g, uy, self._ng)
         k2, p = normality_k2(n, g1, g2)

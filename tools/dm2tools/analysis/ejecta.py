@@ -140,7 +140,7 @@ class Ejecta(Dm2Analysis):
         self._record_time()
         frame = self.frame()
         ref = self.reference
-        i = self._frame_index
+        i = self.frame_index
         det, labels, ncomp = detached(frame.pos, ref.x0, ref.width, self.rmax, ref.specimen)
         if self._loose is None:
             self._loose = det.copy()            # detached from the start: not ejecta

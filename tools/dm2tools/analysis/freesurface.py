@@ -169,7 +169,7 @@ class FreeSurfaceVelocity(Dm2Analysis):
         self._record_time()
         uy = self.frame().u[self._idx, 1]
         total = np.bincount(self._g, uy, self._ng)
-        self._u[self._frame_index] = total / self.results.n_elements
+        self._u[self.frame_index] = total / self.results.n_elements
 
     def _conclude(self):
         r = self.results

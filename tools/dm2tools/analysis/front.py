@@ -170,8 +170,8 @@ class ShockFront(Dm2Analysis):
         front = column_fronts(mean, yc, self.level * self.jump)
         top = column_tops(ref, frame, self.column_width)
         valid = front < top - 2 * self.bin_height
-        self._fronts[self._frame_index] = np.where(valid, front - ref.y_impact, np.nan)
-        self._tops[self._frame_index] = top - ref.y_impact
+        self._fronts[self.frame_index] = np.where(valid, front - ref.y_impact, np.nan)
+        self._tops[self.frame_index] = top - ref.y_impact
         n = count.sum(axis=0)
         prof = np.where(n > 0, np.nansum(mean * count, axis=0) / np.maximum(n, 1), np.nan)
         self._profiles.append(prof)

@@ -98,7 +98,7 @@ class ShockStress(Dm2Analysis):
         mask, area = self.shocked_region(frame)
         if mask is None or not mask.any():
             return
-        i = self._frame_index
+        i = self.frame_index
         self._n[i] = mask.sum()
         self._p[i] = press[mask].mean()
         if syy is not None:

@@ -50,11 +50,10 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 from scipy import ndimage
-from scipy.optimize import _minpack
-from scipy.optimize import linear_sum_assignment
+from scipy.optimize import leastsq, linear_sum_assignment
 
 from ..rundir import wrap_periodic
-from .base import Dm2Analysis
+from .base import Dm2Analysis, snapshot_time
 
 #: r of the largest circumferential velocity of a Lamb-Oseen vortex, in units of r_c
 LAMB_OSEEN_RMAX = 1.1209
@@ -407,7 +406,9 @@ class _LambOseenFit:
 
     def fit(self, p0, x_scale, ftol=1e-8, xtol=1e-8, gtol=1e-8, max_nfev=None):
         """MINPACK lmder from ``p0`` as ``least_squares(method="lm", x_scale=x_scale,
-        max_nfev=max_nfev)`` (default 100 x 9 evaluations, as least_squares).
+        max_nfev=max_nfev)`` (default 100 x 9 evaluations, as least_squares), through
+        ``scipy.optimize.leastsq`` (the same MINPACK call: tolerances, limit, step bound 100,
+        scaling 1/x_scale).
 
         Returns (p, residual at p, success); ValueError if the residual at p0 is not finite.
         """
@@ -415,10 +416,11 @@ class _LambOseenFit:
         if not np.all(np.isfinite(self.residual(x0))):
             raise ValueError("Residuals are not finite in the initial point.")
         diag = 1 / np.asarray(x_scale, dtype=np.float64)
-        x, info, status = _minpack._lmder(self.residual, self.jacobian, x0.copy(), (), True,
-                                           True, ftol, xtol, gtol,
-                                           max_nfev or 100 * len(x0), 100.0,
-                                           diag)
+        x, _, info, _, status = leastsq(self.residual, x0.copy(), Dfun=self.jacobian,
+                                        full_output=True, col_deriv=True, ftol=ftol,
+                                        xtol=xtol, gtol=gtol,
+                                        maxfev=max_nfev or 100 * len(x0), factor=100.0,
+                                        diag=diag)
         return x, info["fvec"], status in _LMDER_SUCCESS
 
 
@@ -727,7 +729,7 @@ class Vortices(Dm2Analysis):
         self.min_vtheta = 0.05 * params.v if min_vtheta is None else min_vtheta
         self.min_radius = min_radius
         self.time_of_interest = (time_of_interest if time_of_interest is not None
-                                 else (14e-9 if params.v < 170 else 18e-9))
+                                 else snapshot_time(params.v))
         self.link_distance = link_distance
 
     def _start_pool(self, n_frames):
@@ -771,7 +773,7 @@ class Vortices(Dm2Analysis):
     def _single_frame(self):
         self._record_time()
         frame = self.frame()
-        i = self._frame_index
+        i = self.frame_index
         job = self._prefetched.pop(i) if i in self._prefetched else self._search(frame)
         self._pending.append((i, frame.time, job))
 
