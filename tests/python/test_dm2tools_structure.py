@@ -1,5 +1,5 @@
 """dm2tools' source against its own rules, read with ``ast`` (no run needed): every module
-imports, public APIs of scipy and MDAnalysis only."""
+imports, no import cycle, public APIs of scipy and MDAnalysis only."""
 
 import ast
 import importlib
@@ -27,10 +27,84 @@ def parsed():
     return {name: ast.parse(path.read_text(), str(path)) for name, path in modules().items()}
 
 
+def imported_modules(name, tree, known):
+    """The dm2tools modules that module ``name`` imports anywhere (top level or inside a
+    function: a cycle through a function-level import is still a cycle)."""
+    package = name if (PACKAGE.parent / name.replace(".", "/") / "__init__.py").is_file() \
+        else name.rpartition(".")[0]
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[:len(base) - (node.level - 1)]
+                mod = ".".join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module or ""
+            # "from . import figures" imports the module dm2tools.figures
+            targets = [f"{mod}.{a.name}" if f"{mod}.{a.name}" in known else mod
+                       for a in node.names]
+        else:
+            continue
+        for t in targets:
+            while t and t not in known:
+                t = t.rpartition(".")[0]
+            if t and t != name:
+                out.add(t)
+    return out
+
+
+def import_graph():
+    trees = parsed()
+    known = set(trees)
+    return {name: imported_modules(name, tree, known) for name, tree in trees.items()}
+
+
+def cycles(graph):
+    """The import cycles of ``graph`` ({module: imported modules}), each as a path."""
+    found, state, stack = [], {}, []
+
+    def visit(node):
+        state[node] = "open"
+        stack.append(node)
+        for nxt in sorted(graph[node]):
+            # a package's __init__ importing nothing of its modules is not an edge back
+            if state.get(nxt) == "open":
+                found.append(stack[stack.index(nxt):] + [nxt])
+            elif nxt not in state:
+                visit(nxt)
+        stack.pop()
+        state[node] = "done"
+
+    for node in sorted(graph):
+        if node not in state:
+            visit(node)
+    return found
+
+
 def test_every_module_imports():
     for name in modules():
         if not name.endswith("__main__"):          # importing it runs the dm2 command
             importlib.import_module(name)
+
+
+def test_no_import_cycle():
+    graph = import_graph()
+    assert "dm2tools.cli" in graph and "dm2tools.campaign" in graph["dm2tools.cli"]
+    found = cycles(graph)
+    assert not found, "import cycles: " + "; ".join(" -> ".join(c) for c in found)
+
+
+def test_the_cycle_check_finds_a_cycle():
+    """The check itself: campaign -> pipeline and a (function-level) pipeline -> campaign
+    would be a cycle."""
+    graph = import_graph()
+    graph["dm2tools.pipeline"] = graph["dm2tools.pipeline"] | {"dm2tools.campaign"}
+    assert any("dm2tools.campaign" in c and "dm2tools.pipeline" in c for c in cycles(graph))
+    tree = ast.parse("def f():\n    from .cli import main\n")
+    assert "dm2tools.cli" in imported_modules("dm2tools.campaign", tree, set(graph))
 
 
 def mdanalysis_private_attributes():

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from dm2tools import cli
+from dm2tools.catalog import REGISTRY
 from dm2tools.campaign import ImpactDeck, plan, run_is_complete, run_mode
 from dm2tools.rundir import check_run, inspect_run
 from dm2tools.synthetic import demo_run, write_complete
@@ -454,7 +455,7 @@ def test_elements_at_the_periodic_boundary(run, tmp_path, capsys):
     rc, out, err = dm2(capsys, "analyze", run, "--quiet")             # with the figures
     assert rc == 0, err
     assert (run / "analysis" / "ejecta.png").is_file()
-    for name in cli.SINGLE:
+    for name in REGISTRY.frame_analyses():
         rc, out, err = dm2(capsys, name, run, "--quiet")
         assert rc == 0, f"{name}: {err}"
     rc, out, err = dm2(capsys, "analyze", wrapped, "--quiet", "--no-figures")

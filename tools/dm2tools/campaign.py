@@ -17,6 +17,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from .pipeline import analyze_and_report
 from .repo import repo_root
 
 
@@ -166,7 +167,6 @@ def run_campaign(deck, velocities, seeds, out_root, np=1, lmp="lmp", mpirun="mpi
                                f"run reached its end); see {r.out / 'screen.txt'}")
         r.done = True
     if analyze:
-        from .cli import analyze_and_report
         analyze_and_report([r.out for r in runs], report_dir, verbose=verbose, echo=echo,
                            command=command, reuse=reuse, partial=partial)
     return runs

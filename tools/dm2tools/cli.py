@@ -23,129 +23,26 @@ that made it on its first lines.
 
 import argparse
 import json
-import os
 import shlex
 import sys
 from pathlib import Path
 
 from . import __version__
 
-NS = 1e-9
-
-SINGLE = {
-    "front": ("the shock front per column, its roughness and U_s (R2)", ("front_xt",)),
-    "stress": ("the pressure behind the front against the jump conditions (R1)",
-               ("stress_history",)),
-    "freesurface": ("free-surface velocity per surface grain and its dispersion (R5-R8)",
-                    ("free_surface_history", "free_surface_deviation")),
-    "vortices": ("vortices: centres, diameters, v_theta, shear rate, lifetime, location (R3-R4)",
-                 ("velocity_field", "vortex_zoom")),
-    "distributions": ("particle-velocity distributions in grains, relaxation (R10)",
-                      ("distributions",)),
-    "ejecta": ("ejecta from the free surface and the breaks that freed them (R11-R12)",
-               ("ejecta",)),
-}
+def _registry():
+    from .catalog import REGISTRY
+    return REGISTRY
 
 
-def _options(args):
-    """Per-analysis keyword options from the command line."""
-    opts = {}
-    if getattr(args, "time", None) is not None:
-        t = args.time * NS
-        opts["vortices"] = {"time_of_interest": t}
-        opts["distributions"] = {"time": t}
-        opts["front"] = {"time_of_interest": t}
-    if getattr(args, "grains", None):
-        opts.setdefault("distributions", {})["grains"] = args.grains
-    return opts
-
-
-def check_runs(runs, names=None, partial=False):
-    """Check every run folder first (:func:`dm2tools.rundir.inspect_run`), so that nothing is
-    written when one of them is refused: {run: RunCheck}, or RunRefused naming the problems
-    of every refused folder."""
-    from .pipeline import ANALYSES, checked
-    from .rundir import RunRefused, inspect_run
-
-    names = names or ANALYSES
-    checks, refused = {}, []
-    for r in runs:
-        try:
-            checks[str(r)] = checked(r, names, partial, inspect_run(r, names))
-        except RunRefused as err:
-            refused.append(str(err))
-    if refused:
-        raise RunRefused("\n".join(refused))
-    return checks
-
-
-def analyze_one(run_dir, names=None, figures=True, verbose=True, options=None, echo=print,
-                partial=False, check=None):
-    """Analyse one run: metrics.json and the figures in <run>/analysis/. Returns
-    (metrics, {figure: path}). The folder is checked first (RunRefused, nothing written, on a
-    problem; with ``partial`` on problems of the incomplete kind only)."""
-    from . import figures as figs
-    from .pipeline import ANALYSES, analyze_run, write_metrics
-
-    names = names or ANALYSES
-    analysis = analyze_run(run_dir, names, verbose=verbose, partial=partial, check=check,
-                           **(options or {}))
-    out = Path(run_dir) / "analysis"
-    write_metrics(analysis.metrics, out / "metrics.json")
-    made = figs.all_figures(analysis, out) if figures else {}
-    echo(f"[dm2] {run_dir}: {out / 'metrics.json'}" + (f", {len(made)} figures" if made
-                                                        else ""))
-    for note in analysis.notes:
-        echo(f"[dm2]   note: {note}")
-    return analysis.metrics, {k: str(v) for k, v in made.items()}
-
-
-def default_report_dir(runs):
-    """One run: the run directory itself (its analysis/ holds the run's own metrics.json);
-    several: report/ in their common parent."""
-    runs = [Path(r).resolve() for r in runs]
-    if len(runs) == 1:
-        return runs[0]
-    common = Path(os.path.commonpath([str(r) for r in runs]))
-    return common / "report"
-
-
-def analyze_and_report(runs, out=None, names=None, figures=True, verbose=True, options=None,
-                       echo=print, command=None, reuse=False, detector=True, partial=False):
-    """``dm2 analyze``: every run, then the report of all of them (``command``: the command
-    line, written at the report's top). With ``reuse``, a run that already has
-    ``analysis/metrics.json`` is not analysed again (its metrics and figures are used) unless
-    they are of another state of the folder (partial then, whole now). Every folder is
-    checked first (:func:`check_runs`): nothing is written when one is refused; ``partial``
-    goes on past problems of the incomplete kind, and the report's first line says so."""
-    from .report import build_report, load_run_metrics
-
-    checks = check_runs(runs, names, partial)
-    all_metrics, all_figs = [], {}
-    for r in runs:
-        check = checks[str(r)]
-        old = None
-        if reuse and (Path(r) / "analysis" / "metrics.json").is_file():
-            old = load_run_metrics(r)
-            if old.get("problems", []) != [str(p) for p in check.problems]:
-                old = None                 # analysed in another state of the folder
-        if old is not None:
-            m = old
-            f = {p.stem: str(p) for p in sorted((Path(r) / "analysis").glob("*.png"))}
-            echo(f"[dm2] {r}: analysis/metrics.json reused")
-        else:
-            m, f = analyze_one(r, names, figures, verbose, options, echo, partial=partial,
-                               check=check)
-        all_metrics.append(m)
-        all_figs[m["run"]] = f
-    out = Path(out) if out else default_report_dir(runs)
-    report, mpath = build_report(all_metrics, out, all_figs, command=command,
-                                 detector=detector)
-    echo(f"[dm2] report: {report}  metrics: {mpath}")
-    return report
+def _options(args, names=None):
+    """Per-analysis keyword options from the command line (the declared
+    :class:`~dm2tools.registry.CliOption` of the analyses ``names``, default all)."""
+    return _registry().keyword_options(vars(args), names)
 
 
 def cmd_analyze(args):
+    from .pipeline import analyze_and_report
+
     names = args.only.split(",") if args.only else None
     analyze_and_report(args.runs, args.out, names, not args.no_figures, not args.quiet,
                        _options(args), command=getattr(args, "command_line", None),
@@ -154,6 +51,7 @@ def cmd_analyze(args):
 
 
 def cmd_report(args):
+    from .pipeline import check_runs, default_report_dir
     from .report import build_report, load_run_metrics
     from .rundir import RUN_JSON_NAME, RunRefused
 
@@ -195,24 +93,25 @@ def cmd_campaign(args):
 
 
 def cmd_single(args):
-    from . import figures as figs
-    from .pipeline import analyze_run, clean, partial_line
+    from .jsonio import json_ready, write_json
+    from .pipeline import analyze_run, draw_figures, partial_line
 
-    analysis = analyze_run(args.run, [args.command], verbose=not args.quiet,
-                           partial=args.partial, **_options(args))
+    registry = _registry()
+    name = args.command
+    analysis = analyze_run(args.run, [name], verbose=not args.quiet, partial=args.partial,
+                           **_options(args, [name]))
     m = analysis.metrics
-    summary = {k: m[k] for k in (args.command, "reynolds", "breaks") if k in m}
+    # its own section and those computed from the run's files and the other results
+    shown = [name] + [spec.name for spec in registry.derived()]
+    summary = {k: m[k] for k in shown if k in m}
     if m.get("partial"):
         print(partial_line(m["problems"]))
         summary = {"partial": True, "problems": m["problems"], **summary}
-    print(json.dumps(clean(summary), indent=2))
+    print(json.dumps(json_ready(summary), indent=2))
     out = Path(args.run) / "analysis"
-    out.mkdir(parents=True, exist_ok=True)
-    (out / f"{args.command}.json").write_text(json.dumps(clean(summary), indent=2) + "\n")
-    for name in SINGLE[args.command][1]:
-        if figs.NEEDS[name] == ("surface",) and analysis.surface is None:
-            continue
-        path = figs.ALL[name](analysis, out)
+    write_json(summary, out / f"{name}.json")
+    own = [fig.name for fig in registry.get(name).figures]
+    for path in draw_figures(analysis, out, workers=1, names=own).values():
         print(f"[dm2] figure: {path}")
     return 0
 
@@ -240,16 +139,13 @@ def build_parser():
                             "invalid or lacks a key, or a dump inconsistent with it, is always "
                             "refused")
 
-    def common(p):
+    registry = _registry()
+
+    def common(p, names=None):
         p.add_argument("--quiet", action="store_true", help="no progress bar")
         partial(p)
-        p.add_argument("--time", type=float, default=None, metavar="NS",
-                       help="time after impact (ns) of the snapshots (velocity field, vortex "
-                            "zooms, three-grain distributions); default 14 ns below 170 m/s, "
-                            "18 ns above (the paper's Figs. 6 and 9)")
-        p.add_argument("--grains", type=int, nargs=3, metavar=("A", "B", "C"),
-                       help="molecule ids of the three grains of the distribution figure "
-                            "(default: in the front, l/2 and l behind it)")
+        for option in registry.options(names).values():
+            p.add_argument(option.flag, **option.argparse)
 
     p = sub.add_parser("analyze", help="all analyses of one or more runs, figures, metrics.json "
                                        "and report.md",
@@ -262,7 +158,7 @@ def build_parser():
                                  "(default: the run directory for one run, report/ in the "
                                  "common parent of several)")
     p.add_argument("--only", help="comma-separated analyses (default all): "
-                                  + ",".join(SINGLE))
+                                  + ",".join(registry.frame_analyses()))
     p.add_argument("--no-figures", action="store_true", help="metrics only")
     common(p)
     p.set_defaults(func=cmd_analyze)
@@ -307,14 +203,16 @@ def build_parser():
     partial(p)
     p.set_defaults(func=cmd_campaign)
 
-    for name, (helptext, fig_names) in SINGLE.items():
+    for name in registry.frame_analyses():
+        spec = registry.get(name)
+        helptext, fig_names = spec.help, [fig.name for fig in spec.figures]
         p = sub.add_parser(name, help=helptext,
                            description=f"{helptext[0].upper()}{helptext[1:]}: prints its "
                                        "summary, writes <run>/analysis/" + name + ".json"
                                        + (" and " + ", ".join(f + ".png" for f in fig_names)
                                           if fig_names else "") + ".")
         p.add_argument("run", help="run directory")
-        common(p)
+        common(p, [name])
         p.set_defaults(func=cmd_single)
 
     sub.add_parser("calibrate", help="Hugoniot calibration of alpha (dm2tools.calibrate; "

@@ -1,7 +1,8 @@
 """Figures of one run (PNG, matplotlib's Agg backend), after the paper's Figs. 6, 7, 9-12.
 
 Each function takes an :class:`dm2tools.pipeline.Analysis` and a folder, writes one PNG and
-returns its path: :func:`velocity_field` (Figs. 6 and 9), :func:`vortex_zooms` (Fig. 7),
+returns its path (the declarations of :mod:`dm2tools.catalog` say which analysis draws
+which): :func:`velocity_field` (Figs. 6 and 9), :func:`vortex_zooms` (Fig. 7),
 :func:`surface_deviations` (Fig. 10), :func:`surface_histories`, :func:`distributions`
 (Fig. 11), :func:`ejecta` (Fig. 12), :func:`front_xt` (x-t diagram of the front),
 :func:`stress_history` (R1).
@@ -452,52 +453,29 @@ def stress_history(analysis, folder):
     return _save(fig, folder, "stress_history.png")
 
 
-ALL = {"velocity_field": velocity_field, "vortex_zoom": vortex_zooms,
-       "free_surface_deviation": surface_deviations, "free_surface_history": surface_histories,
-       "distributions": distributions, "ejecta": ejecta, "front_xt": front_xt,
-       "stress_history": stress_history}
-
-#: the analyses each figure needs
-NEEDS = {"velocity_field": (), "vortex_zoom": ("vortices",),
-         "free_surface_deviation": ("surface",), "free_surface_history": ("surface",),
-         "distributions": ("distributions",), "ejecta": ("ejecta",), "front_xt": ("front",),
-         "stress_history": ("stress",)}
-
-
 #: the figures that take longest to draw (thousands of discs and arrows): drawn first
 _SLOW = ("velocity_field", "ejecta", "vortex_zoom")
 _JOB = None
 
 
 def _draw(name):
-    analysis, folder = _JOB
-    return name, ALL[name](analysis, folder)
+    draws, analysis, folder = _JOB
+    return name, draws[name](analysis, folder)
 
 
-def all_figures(analysis, folder, workers=None):
-    """Every figure whose analyses were run; returns {name: path}.
-
-    ``workers`` processes draw them (default: as the vortex search,
-    :func:`dm2tools.analysis.vortices.default_workers`); they are forked with the analysis
-    in memory, so nothing is recomputed or pickled but the figure names and paths."""
+def draw_in_workers(draws, analysis, folder, workers):
+    """Draw the figures ``draws`` ({name: figure function}) of ``analysis`` into ``folder``
+    in ``workers`` processes (forked with the analysis in memory: nothing is recomputed or
+    pickled but the names and paths); returns {name: path} in the order of ``draws``."""
     global _JOB
-    from .analysis.vortices import default_workers
-
-    names = []
-    for name in ALL:
-        need = NEEDS[name]
-        if any(n == "surface" and analysis.surface is None for n in need):
-            continue
-        if any(n != "surface" and n not in analysis.analyses for n in need):
-            continue
-        names.append(name)
-    workers = default_workers() if workers is None else max(1, int(workers))
     import multiprocessing
+
+    names = list(draws)
     if workers < 2 or len(names) < 2 or "fork" not in multiprocessing.get_all_start_methods():
-        return {name: ALL[name](analysis, folder) for name in names}
+        return {name: draws[name](analysis, folder) for name in names}
     order = sorted(names, key=lambda n: n not in _SLOW)
     Path(folder).mkdir(parents=True, exist_ok=True)
-    _JOB = (analysis, folder)
+    _JOB = (draws, analysis, folder)
     try:
         with multiprocessing.get_context("fork").Pool(min(workers, len(names))) as pool:
             made = dict(pool.imap_unordered(_draw, order))

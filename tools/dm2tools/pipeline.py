@@ -1,32 +1,32 @@
-"""All analyses of one run directory, in one pass over its dump, and their metrics.
+"""All analyses of one run directory, in one pass over its dump, and their metrics; several runs
+and their report.
 
 :func:`analyze_run` is what ``dm2 analyze`` does for each run: it reads ``run.json``, opens the
-dump, runs :class:`ShockFront`, :class:`ShockStress`, :class:`FreeSurfaceVelocity`,
-:class:`Vortices`, :class:`GrainVelocityDistributions` and :class:`Ejecta` together, reads the
-optional ``fs_grains.txt`` and ``breaks.dump``, and returns an :class:`Analysis` holding the
-analyses and the metrics (the numbers of the validation report's R1-R12 for this run,
-JSON-ready).
+dump, runs the declared analyses (:data:`dm2tools.catalog.REGISTRY`: the shock front, the
+stress behind it, the free surface, the vortices, the grain velocity distributions, the
+ejecta) together, reads the optional ``fs_grains.txt`` and ``breaks.dump``, and returns an
+:class:`Analysis` holding the analyses and the metrics (the numbers of the validation report's
+R1-R12 for this run, JSON-ready). :func:`analyze_one` adds the figures and writes
+metrics.json, :func:`analyze_and_report` does it for several runs and writes their report.
 """
 
-import json
-import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from .analysis.base import run_frames
-from .analysis.cracks import crack_summary
-from .analysis.distributions import GrainVelocityDistributions
-from .analysis.ejecta import Ejecta, compression_breaks
-from .analysis.freesurface import FreeSurfaceVelocity, from_grain_histories
-from .analysis.front import ShockFront
-from .analysis.stress import ShockStress
-from .analysis.vortices import Vortices
-from .hugoniot import grain_reynolds
+from .catalog import REGISTRY
+from .jsonio import json_ready, write_json
+from .registry import RunContext
+from .report import build_report, load_run_metrics
 from .rundir import RunDir, RunRefused, inspect_run
 
-ANALYSES = ("front", "stress", "freesurface", "vortices", "distributions", "ejecta")
+
+def frame_analyses():
+    """The names of the declared analyses that run over the frames (all of ``dm2 analyze``)."""
+    return REGISTRY.frame_analyses()
 
 
 @dataclass
@@ -40,30 +40,22 @@ class Analysis:
     notes: list = field(default_factory=list)
 
 
-def build_analyses(run, names=ANALYSES, breaks=None, **options):
-    """The analysis objects for ``run`` (not yet run), by name, over the dump read into
-    memory (:attr:`RunDir.frames`)."""
-    u, p, ref = run.frames, run.params, run.reference
-    makers = {
-        "front": lambda: ShockFront(u, p, ref, **options.get("front", {})),
-        "stress": lambda: ShockStress(u, p, ref, **options.get("stress", {})),
-        "freesurface": lambda: FreeSurfaceVelocity(u, p, ref, **options.get("freesurface",
-                                                                               {})),
-        "vortices": lambda: Vortices(u, p, ref, **options.get("vortices", {})),
-        "distributions": lambda: GrainVelocityDistributions(u, p, ref,
-                                                            **options.get("distributions", {})),
-        "ejecta": lambda: Ejecta(u, p, ref, breaks=breaks, **options.get("ejecta", {})),
-    }
-    unknown = set(names) - set(makers)
-    if unknown:
-        raise ValueError(f"unknown analyses {sorted(unknown)}; known: {', '.join(makers)}")
-    return {name: makers[name]() for name in names}
+def build_analyses(ctx, names, **options):
+    """The analysis objects of the declarations ``names`` (not yet run) over the dump read into
+    memory (:attr:`RunDir.frames`), by name; ``options``: {name: keyword arguments}."""
+    specs = [REGISTRY.get(name) for name in names]
+    derived = [s.name for s in specs if not s.runs_over_frames]
+    if derived:
+        raise ValueError(f"{derived} are computed from the other analyses, not run; "
+                         f"analyses: {', '.join(REGISTRY.frame_analyses())}")
+    return {s.name: s.make(ctx, **options.get(s.name, {})) for s in specs}
 
 
-def checked(path, names=ANALYSES, partial=False, check=None):
+def checked(path, names=None, partial=False, check=None):
     """The :class:`~dm2tools.rundir.RunCheck` of a run folder for the analyses ``names``
     (``check``: one made already), or :class:`~dm2tools.rundir.RunRefused` listing its
     problems: any problem without ``partial``, a problem not of the incomplete kind with it."""
+    names = frame_analyses() if names is None else names
     check = check if check is not None else inspect_run(path, names)
     if check.problems and not (partial and check.partial_ok):
         raise RunRefused(check.message(partial))
@@ -75,148 +67,170 @@ def partial_line(problems):
     return "PARTIAL RUN: " + "; ".join(str(p) for p in problems)
 
 
-def analyze_run(path, names=ANALYSES, verbose=False, partial=False, check=None, **options):
-    """Run the analyses ``names`` on the run directory ``path``; returns an :class:`Analysis`.
+def analyze_run(path, names=None, verbose=False, partial=False, check=None, **options):
+    """Run the analyses ``names`` (default all) on the run directory ``path``; returns an
+    :class:`Analysis`.
 
     The folder is checked first (:func:`dm2tools.rundir.check_run`): a problem raises
     :class:`~dm2tools.rundir.RunRefused` before anything is read, unless ``partial`` and every
     problem is of the incomplete kind; then the whole frames there are are analysed and the
     metrics say ``"partial": true`` and list the ``problems``. ``check``: the folder's
-    :class:`~dm2tools.rundir.RunCheck` if made already.
+    :class:`~dm2tools.rundir.RunCheck` if made already. ``options``: {analysis: keyword
+    arguments}.
     """
-    names = list(names)
+    names = frame_analyses() if names is None else list(names)
     folder = path.path if isinstance(path, RunDir) else path
     check = checked(folder, names, partial, check)
     run = path if isinstance(path, RunDir) else RunDir(path, n_frames=check.n_frames)
     if isinstance(path, RunDir) and check.n_frames is not None:
         run.n_frames = check.n_frames
-    notes = []
-    breaks = None
+    ctx = RunContext(run, {})
     if run.has_breaks:
-        breaks = run.breaks()
+        ctx.breaks = run.breaks()
     else:
-        notes.append(f"{run.path / 'breaks.dump'} is missing: no break statistics (R11-R12)")
-    names = list(names)
+        ctx.notes.append(f"{run.path / 'breaks.dump'} is missing: no break statistics "
+                         "(R11-R12)")
     # the dump in memory: its first frame (the reference state) now, the rest while the
-    # vortex search, the slowest analysis, already works on the frames read
+    # analyses that can start on the frames read (the vortex search, the slowest) do so
     store = run.open_frames()
-    analyses = build_analyses(run, names, breaks=breaks, **options)
-    vortices = analyses.get("vortices")
-    store.load(on_frame=vortices.prefetch if vortices is not None else None)
-    run_frames(list(analyses.values()), store, run.params, verbose=verbose)
-    surface = None
-    if run.has_fs_grains:
-        surface = from_grain_histories(run.fs_grains(), run.params)
-    elif "freesurface" in analyses:
-        notes.append(f"{run.path / 'fs_grains.txt'} is missing: free-surface grain velocities "
-                     "taken from the dump")
-    if surface is None and "freesurface" in analyses:
-        surface = analyses["freesurface"].results.dispersion
-    elif surface is not None and "freesurface" in analyses:
-        # place the chunk file's grains across the width, from the dump's surface grains
-        fs = analyses["freesurface"].results
-        where = dict(zip(fs.grains.tolist(), fs.grain_x))
-        x = np.array([where.get(int(g), np.nan) for g in surface.grains])
-        surface.grain_x = x if np.isfinite(x).all() else None
-    metrics = run_metrics(run, analyses, surface, breaks)
+    ctx.analyses = build_analyses(ctx, names, **options)
+    early = [a.prefetch for a in ctx.analyses.values() if hasattr(a, "prefetch")]
+    store.load(on_frame=(lambda i: [start(i) for start in early]) if early else None)
+    run_frames(list(ctx.analyses.values()), store, run.params, verbose=verbose)
+    metrics = run_metrics(ctx)
     metrics["partial"] = bool(check.problems)
     metrics["problems"] = [str(p) for p in check.problems]
     if check.problems:
-        notes.insert(0, partial_line(check.problems))
-    metrics["notes"] = notes
-    return Analysis(run, analyses, metrics, surface, notes)
+        ctx.notes.insert(0, partial_line(check.problems))
+    metrics["notes"] = ctx.notes
+    return Analysis(run, ctx.analyses, metrics, ctx.surface, ctx.notes)
 
 
-def run_metrics(run, analyses, surface, breaks):
-    """The metrics dict of one run (see :func:`analyze_run`)."""
+def run_metrics(ctx):
+    """The metrics dict of one run (see :func:`analyze_run`): the run's own numbers, then the
+    sections of every declaration (:attr:`~dm2tools.registry.AnalysisSpec.metrics`)."""
+    run = ctx.run
     p = run.params
     hug = p.hugoniot
-    m = {"run": str(run.path), "v": p.v, "seed": p.seed, "dt": p.dt,
-         "frame_interval": p.frame_interval, "n_elements": int(run.reference.specimen.sum()),
-         "n_grains": int(len(np.unique(run.reference.mol[run.reference.specimen]))),
-         "specimen_width": run.reference.width, "specimen_length": run.reference.length,
-         "jump": {"up": p.v, "shock_speed": hug.shock_speed(p.v),
-                  "pressure": hug.pressure(p.v), "density": hug.density(p.v)}}
-    us = None
-    if "front" in analyses:
-        m["front"] = analyses["front"].summary()
-        us = m["front"]["shock_speed"]
-    if "stress" in analyses:
-        m["stress"] = analyses["stress"].summary(shock_speed=us)
-    if surface is not None:
-        m["freesurface"] = surface.summary()
-        if "freesurface" in analyses and surface.source != "dump":
-            m["freesurface"]["dump_cross_check"] = analyses["freesurface"].summary()
-    if "vortices" in analyses:
-        m["vortices"] = analyses["vortices"].summary()
-    if "distributions" in analyses:
-        m["distributions"] = analyses["distributions"].summary(shock_speed=us)
-        r = analyses["distributions"].results
-        # the curve the relaxation length is read from (why there is none, when there is none)
-        m["distributions"]["relaxation_curve"] = {
-            "distance": r.relaxation_bins, "fraction_non_maxwellian": r.relaxation_fraction,
-            "counts": r.relaxation_counts,
-            "max_fraction": analyses["distributions"].max_fraction}
-    if "ejecta" in analyses:
-        arrival = m.get("front", {}).get("t_arrival")
-        m["ejecta"] = analyses["ejecta"].summary(after=arrival)
-    if surface is not None and np.isfinite(surface.du_p):
-        eta = p.eta if p.eta else hug.grady_viscosity(hug.pressure(p.v))
-        rho = hug.density(p.v)
-        dg = p.grain_diameter or p.PAPER_GRAIN_DIAMETER
-        m["reynolds"] = {
-            "rho": rho, "eta": eta, "eta_source": "run.json" if p.eta else "Grady k/p^2",
-            "grain_diameter": dg, "du_p": surface.du_p,
-            "grain_diameter_source": ("run.json" if p.grain_diameter
-                                      else "the paper's 12 um (run.json has none)"),
-            "re": grain_reynolds(rho, dg, surface.du_p, eta)}
-        ref = run.reference
-        if ref.specimen.any():
-            n_per_grain = np.bincount(np.unique(ref.mol[ref.specimen], return_inverse=True)[1])
-            area = n_per_grain.mean() * p.mass / p.rho0          # per metre of depth
-            m["reynolds"]["grain_diameter_measured"] = math.sqrt(4 * area / math.pi)
-    if breaks is not None:
-        gb = breaks["gb"] == 1
-        b = {"total": int(len(gb)), "grain_boundary": int(gb.sum()),
-             "interior": int((~gb).sum()), "tension": int((breaks["kind"] == 1).sum()),
-             "shear": int((breaks["kind"] == 2).sum())}
-        f = m.get("front", {})
-        if f and np.isfinite(f.get("shock_speed", np.nan)) and np.isfinite(f.get("t_arrival",
-                                                                                  np.nan)):
-            comp = compression_breaks(breaks, f["t0"], f["front_speed"], f["t_arrival"],
-                                      run.reference.y_impact, t_impact=p.impact_time)
-            b["in_compression_interior"] = int((comp & ~gb).sum())
-            b["in_compression_grain_boundary"] = int((comp & gb).sum())
-            # R12: cracks among the interior breaks in compression, and what broke them
-            cos = (analyses["ejecta"].results.break_cos_y if "ejecta" in analyses
-                   and hasattr(analyses["ejecta"].results, "break_cos_y") else None)
-            if cos is not None and len(cos) != len(gb):
-                cos = None
-            b["compression_cracks"] = crack_summary(breaks, comp & ~gb, cos,
-                                                    run.reference.width, run.reference.x0)
-        m["breaks"] = b
-    return clean(m)
-
-
-def clean(obj):
-    """``obj`` with numpy scalars and arrays made JSON-ready (NaN/inf -> None)."""
-    if isinstance(obj, dict):
-        return {str(k): clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [clean(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return clean(obj.tolist())
-    if isinstance(obj, (np.bool_, bool)):
-        return bool(obj)
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
-    return obj
+    ref = run.reference
+    ctx.metrics = {
+        "run": str(run.path), "v": p.v, "seed": p.seed, "dt": p.dt,
+        "frame_interval": p.frame_interval, "n_elements": int(ref.specimen.sum()),
+        "n_grains": int(len(np.unique(ref.mol[ref.specimen]))),
+        "specimen_width": ref.width, "specimen_length": ref.length,
+        "jump": {"up": p.v, "shock_speed": hug.shock_speed(p.v),
+                 "pressure": hug.pressure(p.v), "density": hug.density(p.v)}}
+    for spec in REGISTRY.specs():
+        if spec.conclude is not None:
+            spec.conclude(ctx)
+    for spec in REGISTRY.specs():
+        sections = spec.metrics(ctx)
+        if sections:
+            ctx.metrics.update(sections)
+    return json_ready(ctx.metrics)
 
 
 def write_metrics(metrics, path):
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(clean(metrics), indent=2) + "\n")
-    return path
+    return write_json(metrics, path)
+
+
+# ---------------------------------------------------------------------------------------------
+# several runs: figures, metrics.json, the report
+
+
+def draw_figures(analysis, folder, workers=None, names=None):
+    """The figures of the declarations whose analyses were run (each
+    :class:`~dm2tools.registry.Figure` that is ready; ``names``: of those only); returns
+    {name: path}.
+
+    ``workers`` processes draw them (default: as the vortex search,
+    :func:`dm2tools.analysis.vortices.default_workers`); they are forked with the analysis
+    in memory, so nothing is recomputed or pickled but the figure names and paths."""
+    from .analysis.vortices import default_workers
+    from .figures import draw_in_workers
+
+    todo = {}
+    for spec, fig in REGISTRY.figures():
+        if names is not None and fig.name not in names:
+            continue
+        ready = fig.ready(analysis) if fig.ready is not None else spec.name in analysis.analyses
+        if ready:
+            todo[fig.name] = fig.draw
+    workers = default_workers() if workers is None else max(1, int(workers))
+    return draw_in_workers(todo, analysis, folder, workers)
+
+
+def check_runs(runs, names=None, partial=False):
+    """Check every run folder first (:func:`dm2tools.rundir.inspect_run`), so that nothing is
+    written when one of them is refused: {run: RunCheck}, or RunRefused naming the problems
+    of every refused folder."""
+    names = names or frame_analyses()
+    checks, refused = {}, []
+    for r in runs:
+        try:
+            checks[str(r)] = checked(r, names, partial, inspect_run(r, names))
+        except RunRefused as err:
+            refused.append(str(err))
+    if refused:
+        raise RunRefused("\n".join(refused))
+    return checks
+
+
+def analyze_one(run_dir, names=None, figures=True, verbose=True, options=None, echo=print,
+                partial=False, check=None):
+    """Analyse one run: metrics.json and the figures in <run>/analysis/. Returns
+    (metrics, {figure: path}). The folder is checked first (RunRefused, nothing written, on a
+    problem; with ``partial`` on problems of the incomplete kind only)."""
+    analysis = analyze_run(run_dir, names, verbose=verbose, partial=partial, check=check,
+                           **(options or {}))
+    out = Path(run_dir) / "analysis"
+    write_metrics(analysis.metrics, out / "metrics.json")
+    made = draw_figures(analysis, out) if figures else {}
+    echo(f"[dm2] {run_dir}: {out / 'metrics.json'}" + (f", {len(made)} figures" if made
+                                                        else ""))
+    for note in analysis.notes:
+        echo(f"[dm2]   note: {note}")
+    return analysis.metrics, {k: str(v) for k, v in made.items()}
+
+
+def default_report_dir(runs):
+    """One run: the run directory itself (its analysis/ holds the run's own metrics.json);
+    several: report/ in their common parent."""
+    runs = [Path(r).resolve() for r in runs]
+    if len(runs) == 1:
+        return runs[0]
+    common = Path(os.path.commonpath([str(r) for r in runs]))
+    return common / "report"
+
+
+def analyze_and_report(runs, out=None, names=None, figures=True, verbose=True, options=None,
+                       echo=print, command=None, reuse=False, detector=True, partial=False):
+    """``dm2 analyze``: every run, then the report of all of them (``command``: the command
+    line, written at the report's top). With ``reuse``, a run that already has
+    ``analysis/metrics.json`` is not analysed again (its metrics and figures are used) unless
+    they are of another state of the folder (partial then, whole now). Every folder is
+    checked first (:func:`check_runs`): nothing is written when one is refused; ``partial``
+    goes on past problems of the incomplete kind, and the report's first line says so."""
+    checks = check_runs(runs, names, partial)
+    all_metrics, all_figs = [], {}
+    for r in runs:
+        check = checks[str(r)]
+        old = None
+        if reuse and (Path(r) / "analysis" / "metrics.json").is_file():
+            old = load_run_metrics(r)
+            if old.get("problems", []) != [str(p) for p in check.problems]:
+                old = None                 # analysed in another state of the folder
+        if old is not None:
+            m = old
+            f = {p.stem: str(p) for p in sorted((Path(r) / "analysis").glob("*.png"))}
+            echo(f"[dm2] {r}: analysis/metrics.json reused")
+        else:
+            m, f = analyze_one(r, names, figures, verbose, options, echo, partial=partial,
+                               check=check)
+        all_metrics.append(m)
+        all_figs[m["run"]] = f
+    out = Path(out) if out else default_report_dir(runs)
+    report, mpath = build_report(all_metrics, out, all_figs, command=command,
+                                 detector=detector)
+    echo(f"[dm2] report: {report}  metrics: {mpath}")
+    return report

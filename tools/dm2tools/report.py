@@ -31,254 +31,26 @@ from pathlib import Path
 
 import numpy as np
 
-from .pipeline import clean
-from .validation import by_velocity, get  # noqa: F401 (get: part of this module's API)
+from .analysis.cracks import crack_overview
+from .catalog import REGISTRY
+from .jsonio import json_ready
+from .repo import repo_root
+from .tabulate import Cell, fmt, fmt_stats, stats
+from .validation import by_velocity, get
 
 GPA, UM, NS = 1e-9, 1e6, 1e9
 
 
-def stats(values):
-    vals = [float(v) for v in values if v is not None and not (isinstance(v, float)
-                                                             and math.isnan(v))]
-    if not vals:
-        return None
-    arr = np.array(vals)
-    return {"mean": float(arr.mean()), "std": float(arr.std(ddof=1)) if len(arr) > 1 else None,
-            "n": len(arr), "values": vals}
-
-
-def fmt(st, scale=1.0, digits=3, unit="", runs=True):
-    """'mean ± std' of a stats dict, scaled ('—' if None; no ± for one run or a constant);
-    ``runs`` appends '(n runs)' when there are several."""
-    if st is None:
-        return "—"
-    m = st["mean"] * scale
-    u = f" {unit}" if unit else ""
-    integer = scale == 1.0 and all(float(x).is_integer() for x in st["values"])
-    text = f"{m:.0f}" if integer and abs(m) < 1e6 and (st["n"] == 1 or not st["std"]) else (
-        f"{m:.{digits}g}")
-    if st["n"] > 1 and st["std"] and st["std"] > 1e-6 * abs(st["mean"]):
-        text += f" ± {st['std'] * scale:.2g}"
-    text += u
-    return text + (f" ({st['n']} runs)" if runs and st["n"] > 1 else "")
-
-
-class Cell:
-    """The text of one table cell for the runs at velocity ``v``: ``q(path, ...)`` formats a
-    metric (mean ± std over the runs), ``done(text)`` appends '(n runs)' once."""
-
-    def __init__(self, groups, v):
-        self.v = v
-        self.runs = groups.get(v, [])
-        self.n = 0
-
-    @property
-    def missing(self):
-        return f"no run at {self.v} m/s" if not self.runs else None
-
-    def q(self, path, scale=1.0, digits=3, unit=""):
-        st = stats(get(m, path) for m in self.runs)
-        if st:
-            self.n = max(self.n, st["n"])
-        return fmt(st, scale, digits, unit, runs=False)
-
-    def done(self, text):
-        if self.missing:
-            return self.missing
-        return text + (f" ({self.n} runs)" if self.n > 1 else "")
-
-
-def _length_note(c):
-    return f"specimen {c.q('specimen_width', UM, 3)} × {c.q('specimen_length', UM, 3)} µm"
-
-
 def table_rows(groups):
-    """The rows of the validation table: dicts with keys id, figure, paper, experiment,
-    project, how."""
-    rows = []
-    c = Cell(groups, 250)
-    rows.append(dict(
-        id="R1", figure="steady shock pressure behind the front, 250 m/s", paper="8.0 GPa",
-        experiment="jump conditions 9.6 GPa",
-        project=c.done(f"p = {c.q('stress.pressure', GPA, 3, 'GPa')}; longitudinal -σyy = "
-                       f"{c.q('stress.stress_yy', GPA, 3, 'GPa')}; jump conditions "
-                       f"{c.q('stress.pressure_jump', GPA, 3, 'GPa')}; ρ0 U_s u_p with the "
-                       f"measured U_s, u_p: {c.q('stress.pressure_momentum_jump', GPA, 3, 'GPa')}"),
-        how="per frame, mean of press = -(σxx+σyy)/2 (compute dm2/stress/atom, Eq. 1) over the "
-            "elements from 3 µm above the impact end to 4 µm below the front of their 2 µm "
-            "column, in the frames with the mean front 15 µm in and still inside; mean over "
-            "those frames"))
-    c = Cell(groups, 89)
-    rows.append(dict(
-        id="R2", figure="wave front at 14 ns, 89 m/s",
-        paper="non-uniform, 35–45 µm from the impact end", experiment="—",
-        project=c.done(f"mean {c.q('front.at_time.mean', UM, 3)} µm, 5–95 % of the columns "
-                       f"{c.q('front.at_time.p05', UM, 3)}–"
-                       f"{c.q('front.at_time.p95', UM, 3)} µm, "
-                       f"min–max {c.q('front.at_time.min', UM, 3)}–"
-                       f"{c.q('front.at_time.max', UM, 3)} µm, roughness (std) "
-                       f"{c.q('front.at_time.std', UM, 2)} µm; U_s = "
-                       f"{c.q('front.shock_speed', 1, 4, 'm/s')} (jump conditions "
-                       f"{c.q('front.shock_speed_jump', 1, 4, 'm/s')})"),
-        how="per 2 µm column, the first crossing of u_y = v/2 scanning down from the undisturbed "
-            "side (1 µm cells, linear interpolation); heights in the lab from the impact end; "
-            "statistics over the columns at the dump frame nearest 14 ns; U_s (relative to the "
-            "material ahead) = least-squares slope of the mean front against time + v"))
-    rows.append(dict(
-        id="R3", figure="vortices, 89 m/s",
-        paper="transient (lifetime a few ns), 10–15 µm across, one inside a grain, one at a "
-              "triple point; ~50 m/s; shear rate ~1e7 1/s", experiment="—",
-        project=_vortex_cell(groups, 89),
-        how="Graftieaux's Γ2 > 2/π cores on the gridded field (0.5 µm; Galilean invariant, no "
-            "bulk removal needed), a Lamb–Oseen vortex in a strained background fitted to the "
-            "element velocities: diameter 2 × 1.1209 r_c, v_θ its peak, shear rate v_θ/r_v; "
-            "grains holding ≥ 15 % of the elements within r_v; tracked over frames → lifetime"))
-    rows.append(dict(
-        id="R4", figure="vortices, 250 m/s",
-        paper="ubiquitous, < 5 µm; ~3× smaller than at 89 m/s", experiment="—",
-        project=_vortex_cell(groups, 250) + _size_ratio(groups),
-        how="as R3; the size ratio is the median diameter over all frames at 89 m/s over that "
-            "at 250 m/s"))
-    for rid, v, paper, exp in (("R5", 89, "13.5 m/s", "14 m/s (Mescheryakov, 178 m/s "
-                                                      "symmetric)"),
-                               ("R6", 250, "44.6 m/s", "—")):
-        c = Cell(groups, v)
-        rows.append(dict(
-            id=rid, figure=f"free-surface dispersion Δu_FS, {v} m/s", paper=paper,
-            experiment=exp,
-            project=c.done(f"{c.q('freesurface.du_fs', 1, 3, 'm/s')} over "
-                           f"{c.q('freesurface.n_grains', 1, 3)} surface grains, at "
-                           f"t = {c.q('freesurface.t_median', NS, 3, 'ns')}"),
-            how="standard deviation (ddof 1) over the surface grains of each grain's mean "
-                "u_FS = vy + v (its elements that start at the free surface), interpolated to "
-                "the first time the mean over the grains reaches v (half of the 2v rise)"))
-    parts = []
-    for v in (89, 175, 250):
-        c = Cell(groups, v)
-        parts.append(f"{v}: " + c.done(c.q("freesurface.du_p_over_up", 1, 2)))
-    rows.append(dict(
-        id="R7", figure="Δu_p / u_p (Δu_p = Δu_FS / 2)",
-        paper="0.076 (89); 0.083 (175); 0.089 (250)", experiment="steel 12.4/139 = 0.089",
-        project="; ".join(parts), how="Δu_p = Δu_FS / 2 at the median point, over u_p = v"))
-    parts = []
-    for v in (89, 250):
-        c = Cell(groups, v)
-        parts.append(f"{v}: " + c.done(f"{c.q('freesurface.t_max_dispersion', NS, 3, 'ns')} "
-                                       f"({_length_note(c)})"))
-    rows.append(dict(
-        id="R8", figure="time of the largest dispersion after impact",
-        paper="40.8 ns (89), 33.5 ns (250)", experiment="—", project="; ".join(parts),
-        how="time of the largest standard deviation over the grains during the rise (between "
-            "the mean's crossings of 10 % and 90 % of 2v); depends on the specimen length"))
-    parts = []
-    for v in (89, 250):
-        c = Cell(groups, v)
-        parts.append(f"{v}: " + c.done(f"{c.q('reynolds.re', 1, 2)} (ρ "
-                                       f"{c.q('reynolds.rho', 1e-3, 3, 'g/cm³')}, η "
-                                       f"{c.q('reynolds.eta', 1, 3, 'Pa s')})"))
-    rows.append(dict(
-        id="R9", figure="grain Reynolds number Re = ρ D Δu_p / η, D = 12 µm",
-        paper="0.029 (89); 0.87 (250)", experiment="Mescheryakov's threshold ~1",
-        project="; ".join(parts),
-        how="ρ the jump-condition density, D = 12 µm, Δu_p of R5/R6, η = C_n of the run "
-            "(Grady's k/p² at the jump pressure)"))
-    c = Cell(groups, 89)
-    rows.append(dict(
-        id="R10", figure="distribution in three grains (front, just behind, farther), 89 m/s",
-        paper="Poisson-like in the front → Maxwellian behind; multi-peaked; "
-              "τ = l/U_s ≈ 11.5 ns",
-        experiment="—",
-        project=c.done(f"τ = l/U_s = {c.q('distributions.relaxation_time', NS, 3, 'ns')}, "
-                       f"l = {c.q('distributions.relaxation_length', UM, 3, 'µm')}; p(normal) "
-                       f"A {c.q('distributions.grains.A.p_normal', 1, 2)}, B "
-                       f"{c.q('distributions.grains.B.p_normal', 1, 2)}, C "
-                       f"{c.q('distributions.grains.C.p_normal', 1, 2)}"),
-        how="per grain, D'Agostino–Pearson K² normality test of u_y = vy + v; l: the first "
-            "distance behind the front (6 µm bins, all frames) from which ≤ 20 % of the grains "
-            "reject normality (p < 0.05); A, B, C: grains nearest 0, l/2 and l behind the front "
-            "at 14 ns"))
-    parts = []
-    for v in (250, 89):
-        c = Cell(groups, v)
-        parts.append(f"{v}: " + c.done(
-            f"{c.q('ejecta.n_ejecta_final', 1, 3)} ejected elements (and "
-            f"{c.q('ejecta.n_before', 1, 3)} detached before the wave arrived), at "
-            f"{c.q('ejecta.ratio', 1, 3)} × u_FS, angle to +y {c.q('ejecta.angle_deg', 1, 2)}°, "
-            f"grain-boundary share of the freeing breaks "
-            f"{c.q('ejecta.freeing_gb_fraction', 1, 2)}, their mean |cos(link, y)| "
-            f"{c.q('ejecta.freeing_mean_cos_y', 1, 2)}"))
-    rows.append(dict(
-        id="R11", figure="ejection from the back free surface",
-        paper="at 250 m/s, none at 89 m/s; grain-boundary cracks parallel to the surface; "
-              "almost along the wave direction at ~1.3× the mean free-surface velocity",
-        experiment="ejecta reported by Remiot et al.", project="; ".join(parts),
-        how="elements outside the largest cluster of pairs closer than r_max (so certainly not "
-            "linked), above the free surface and faster than it by > 5 % of v, at the last "
-            "frame, counted if first detached after the front reached the free surface; "
-            "velocities in the specimen's initial frame (u = vy + v); freeing breaks: the "
-            "breaks.dump links of those elements"))
-    c = Cell(groups, 89)
-    rows.append(dict(
-        id="R12", figure="fracture inside grains under compression, 89 m/s", paper="none seen",
-        experiment="shear bands and fracture (Fig. 8)",
-        project=c.done(f"{c.q('breaks.in_compression_interior', 1, 3)} interior breaks "
-                       f"(grain boundary: {c.q('breaks.in_compression_grain_boundary', 1, 3)}; "
-                       f"all breaks of the run: {c.q('breaks.total', 1, 3)}); cracks among the "
-                       f"interior ones {c.q('breaks.compression_cracks.n_cracks', 1, 3)}, "
-                       f"isolated broken links "
-                       f"{c.q('breaks.compression_cracks.n_isolated', 1, 3)}"),
-        how="breaks.dump links with gb = 0 that broke behind the front (the fit of the front) "
-            "and more than 3 µm from the impact end, before the front reached the free "
-            "surface; cracks: clusters of their midpoints (connected within 1.5 µm) at least "
-            "3 µm long"))
-    return rows
+    """The rows of the section 'Details per result': dicts with keys id, figure, paper,
+    experiment, project, how, from the declarations' :class:`~dm2tools.registry.ReportRow`."""
+    return [dict(id=r.id, figure=r.figure, paper=r.paper, experiment=r.experiment,
+                 project=r.project(groups), how=r.how) for r in REGISTRY.report_rows()]
 
 
-def _vortex_cell(groups, v):
-    c = Cell(groups, v)
-    if c.missing:
-        return c.missing
-    text = c.done(f"at the snapshot ({c.q('vortices.time_of_interest', NS, 3, 'ns')}) "
-                  f"{c.q('vortices.snapshot_count', 1, 3)} vortices, median d "
-                  f"{c.q('vortices.snapshot_median_diameter', UM, 3, 'µm')}; all frames: "
-                  f"{c.q('vortices.n_vortices', 1, 3)} detections, median d "
-                  f"{c.q('vortices.median_diameter', UM, 3, 'µm')}, v_θ "
-                  f"{c.q('vortices.median_v_theta', 1, 3, 'm/s')}, shear rate "
-                  f"{c.q('vortices.median_shear_rate', 1, 2, '1/s')}, median lifetime "
-                  f"{c.q('vortices.median_lifetime', NS, 2, 'ns')}; at a grain boundary or "
-                  f"triple point: {c.q('vortices.boundary_fraction', 1, 2)}")
-    snap = get(c.runs[0], "vortices.snapshot") or []
-    if snap:
-        big = "; ".join(f"d {s['diameter'] * UM:.1f} µm, v_θ {s['v_theta']:.0f} m/s, "
-                        f"{s['location']}" for s in snap[:2])
-        text += f"; the largest two in {Path(c.runs[0]['run']).name}: {big}"
-    return text
-
-
-def _size_ratio(groups):
-    a = stats(get(m, "vortices.median_diameter") for m in groups.get(89, []))
-    b = stats(get(m, "vortices.median_diameter") for m in groups.get(250, []))
-    if a is None or b is None or not b["mean"]:
-        return ""
-    return f"; size ratio 89/250 = {a['mean'] / b['mean']:.2g}"
-
-
-SUMMARY_ITEMS = (
-    ("U_s (m/s)", "front.shock_speed", 1, 4),
-    ("U_s jump (m/s)", "front.shock_speed_jump", 1, 4),
-    ("p behind front (GPa)", "stress.pressure", GPA, 3),
-    ("p jump (GPa)", "stress.pressure_jump", GPA, 3),
-    ("Δu_FS (m/s)", "freesurface.du_fs", 1, 3),
-    ("Δu_p/u_p", "freesurface.du_p_over_up", 1, 2),
-    ("t median (ns)", "freesurface.t_median", NS, 3),
-    ("t max dispersion (ns)", "freesurface.t_max_dispersion", NS, 3),
-    ("Re", "reynolds.re", 1, 2),
-    ("vortices (all frames)", "vortices.n_vortices", 1, 3),
-    ("median vortex d (µm)", "vortices.median_diameter", UM, 3),
-    ("τ relaxation (ns)", "distributions.relaxation_time", NS, 3),
-    ("ejecta (elements)", "ejecta.n_ejecta_final", 1, 3),
-    ("breaks (all)", "breaks.total", 1, 3),
-)
+def summary_items():
+    """(label, metric path, scale, digits) of the per-velocity table, from the declarations."""
+    return REGISTRY.summary_items()
 
 
 def _git_state(root):
@@ -298,8 +70,6 @@ def _git_state(root):
 
 def _rel(path, base=None):
     """``path`` relative to ``base`` (default the repository root) when inside it."""
-    from .campaign import repo_root
-
     base = Path(base) if base is not None else repo_root()
     try:
         return str(Path(path).resolve().relative_to(Path(base).resolve()))
@@ -437,116 +207,14 @@ def largest_vortices(groups, k=3):
     return out
 
 
-def crack_overview(groups):
-    """Per velocity, the R12 crack statistics over the seeds: counts (stats), all crack
-    lengths by seed, and the orientation and kind of the interior compression breaks pooled
-    over the seeds (with the reading of :func:`dm2tools.analysis.cracks.cause_sentence`)."""
-    from .analysis.cracks import ANGLE_BINS, cause_sentence
-
-    out = {}
-    for v, ms in groups.items():
-        cc = [(m.get("seed"), get(m, "breaks.compression_cracks")) for m in ms]
-        cc = [(s, c) for s, c in cc if c]
-        if not cc:
-            out[v] = None
-            continue
-        nb = len(ANGLE_BINS) - 1
-        counts = np.zeros(nb)
-        tension = np.zeros(nb)
-        kinds = {"tension": 0, "shear": 0}
-        for _, c in cc:
-            o = c.get("orientation") or {}
-            cnt = np.array(o.get("counts") or [0] * nb, dtype=float)
-            counts += cnt
-            tf = [0.0 if t is None else t for t in (o.get("tension_fraction_by_bin")
-                                                    or [0] * nb)]
-            tension += cnt * np.array(tf)
-            for name in kinds:
-                kinds[name] += (o.get("kinds") or {}).get(name, 0)
-        total = counts.sum()
-        pooled = {"angle_bins": list(ANGLE_BINS), "counts": counts.tolist(),
-                  "fractions": [float(c / total) if total else None for c in counts],
-                  "tension_fraction_by_bin": [float(t / c) if c else None
-                                              for t, c in zip(tension, counts)],
-                  "n_oriented": int(total), "kinds": kinds}
-        out[v] = {
-            "n_runs": len(cc),
-            "n_breaks": stats(c["n_breaks"] for _, c in cc),
-            "n_cracks": stats(c["n_cracks"] for _, c in cc),
-            "n_isolated": stats(c["n_isolated"] for _, c in cc),
-            "n_small_clusters": stats(c["n_small_clusters"] for _, c in cc),
-            "n_in_cracks": stats(c["n_in_cracks"] for _, c in cc),
-            "crack_lengths": {str(s): c["crack_lengths"] for s, c in cc},
-            "link": cc[0][1].get("link"), "min_extent": cc[0][1].get("min_extent"),
-            "orientation": pooled, "cause": cause_sentence(pooled)}
-    return out
-
-
-def _row_extras(groups, cracks):
-    """Context appended to the 'this project' cells: {(row, v): text}."""
-    ex = {}
-    c = Cell(groups, 250)
-    if c.runs:
-        ex[("R1", 250)] = (f"−σyy {c.q('stress.stress_yy', GPA, 3, 'GPa')}, jump conditions "
-                           f"{c.q('stress.pressure_jump', GPA, 3, 'GPa')}")
-    c = Cell(groups, 89)
-    if c.runs:
-        parts = []
-        if _mean_only(c, "front.at_time.p05", UM) != "—":
-            parts.append(f"5–95 % of the columns (means) "
-                         f"{_mean_only(c, 'front.at_time.p05', UM)}–"
-                         f"{_mean_only(c, 'front.at_time.p95', UM)} µm, roughness "
-                         f"{c.q('front.at_time.std', UM, 2)} µm")
-        parts.append(f"U_s = {c.q('front.shock_speed', 1, 4, 'm/s')} (jump conditions "
-                     f"{c.q('front.shock_speed_jump', 1, 4, 'm/s')})")
-        ex[("R2", 89)] = "; ".join(parts)
-    for v in (89,):
-        c = Cell(groups, v)
-        if c.runs:
-            locs = {}
-            for m in c.runs:
-                snap = get(m, "vortices.snapshot") or []
-                if snap:
-                    locs[snap[0]["location"]] = locs.get(snap[0]["location"], 0) + 1
-            where = ", ".join(f"{name} {n}" for name, n in sorted(locs.items()))
-            ex[("R3", v)] = (f"median lifetime {c.q('vortices.median_lifetime', NS, 2, 'ns')}"
-                             + (f"; the largest lies in: {where} (runs)" if where else ""))
-    c = Cell(groups, 250)
-    if c.runs:
-        ex[("R4", 250)] = (f"{c.q('vortices.snapshot_count', 1, 3)} vortices at "
-                           f"{c.q('vortices.time_of_interest', NS, 3, 'ns')}")
-    for rid, v in (("R5", 89), ("R6", 250)):
-        c = Cell(groups, v)
-        if c.runs:
-            ex[(rid, v)] = (f"over {c.q('freesurface.n_grains', 1, 3)} surface grains at "
-                            f"{c.q('freesurface.t_median', NS, 3, 'ns')}")
-    for v in (89, 250):
-        c = Cell(groups, v)
-        if c.runs:
-            ex[("R8", v)] = f"specimen length {c.q('specimen_length', UM, 3)} µm"
-    c = Cell(groups, 89)
-    if c.runs:
-        ex[("R10", 89)] = f"l = {c.q('distributions.relaxation_length', UM, 3, 'µm')}"
-    c = Cell(groups, 250)
-    if c.runs:
-        ex[("R11", 250)] = (f"at {c.q('ejecta.ratio', 1, 3)} × u_FS, "
-                            f"{c.q('ejecta.angle_deg', 1, 2)}° to +y")
-    cr = cracks.get(89)
-    if cr:
-        ex[("R12", 89)] = (f"{_fmt_st(cr['n_breaks'])} interior breaks in compression: "
-                           f"{_fmt_st(cr['n_isolated'])} isolated, "
-                           f"{_fmt_st(cr['n_small_clusters'])} small clusters"
-                           + (f"; {cr['cause']}" if cr.get("cause") else ""))
-    return ex
-
-
-def _mean_only(cell, path, scale=1.0, digits=3):
-    st = stats(get(m, path) for m in cell.runs)
-    return "—" if st is None else f"{st['mean'] * scale:.{digits}g}"
-
-
-def _fmt_st(st, scale=1.0, digits=3, unit=""):
-    return fmt(st, scale, digits, unit, runs=False)
+def _row_extras(groups):
+    """Context appended to the 'this project' cells: {(row, v): text}, from the declarations."""
+    extras = {}
+    for row in REGISTRY.report_rows():
+        if row.extra is not None:
+            for v, text in row.extra(groups).items():
+                extras[(row.id, v)] = text
+    return extras
 
 
 def build_report(runs, out_dir, figures=None, command=None, detector=True):
@@ -562,7 +230,6 @@ def build_report(runs, out_dir, figures=None, command=None, detector=True):
     metrics path).
     """
     from . import figures as figs
-    from .campaign import repo_root
     from .validation import BANDS, band_table, load_findings, relaxation_reason, table
 
     out_dir = Path(out_dir)
@@ -570,7 +237,7 @@ def build_report(runs, out_dir, figures=None, command=None, detector=True):
     groups = by_velocity(runs)
     findings, ffile = load_findings(out_dir)
     cracks = crack_overview(groups)
-    rows, verdicts = table(groups, findings, _row_extras(groups, cracks))
+    rows, verdicts = table(groups, findings, _row_extras(groups))
     reason10 = relaxation_reason(groups.get(89, []))
     for r in rows:
         if r["id"] == "R10" and reason10:
@@ -658,9 +325,9 @@ def build_report(runs, out_dir, figures=None, command=None, detector=True):
         for rk in ranks:
             locs = ", ".join(f"{k} {n}" for k, n in sorted(rk["locations"].items(),
                                                              key=lambda t: -t[1]))
-            L.append(f"| {v} | {rk['rank']} | {rk['n']} | {_fmt_st(rk['diameter'], UM, 3)} | "
-                     f"{_fmt_st(rk['v_theta'], 1, 3)} | {_fmt_st(rk['shear_rate'], 1, 2)} | "
-                     f"{_fmt_st(rk['height'], UM, 3)} | {locs} |")
+            L.append(f"| {v} | {rk['rank']} | {rk['n']} | {fmt_stats(rk['diameter'], UM, 3)} | "
+                     f"{fmt_stats(rk['v_theta'], 1, 3)} | {fmt_stats(rk['shear_rate'], 1, 2)} | "
+                     f"{fmt_stats(rk['height'], UM, 3)} | {locs} |")
 
     # the detector on synthetic fields
     if detector:
@@ -761,9 +428,9 @@ def build_report(runs, out_dir, figures=None, command=None, detector=True):
                         for t in o["tension_fraction_by_bin"])
         lengths = "; ".join(f"{s}: " + (", ".join(f"{x * UM:.1f}" for x in ls) if ls else "none")
                             for s, ls in cr["crack_lengths"].items())
-        L.append(f"| {v} | {cr['n_runs']} | {_fmt_st(cr['n_breaks'])} | "
-                 f"{_fmt_st(cr['n_cracks'])} | {lengths} | {_fmt_st(cr['n_isolated'])} | "
-                 f"{_fmt_st(cr['n_small_clusters'])} | {fr} (of {o['n_oriented']}) | {tb} | "
+        L.append(f"| {v} | {cr['n_runs']} | {fmt_stats(cr['n_breaks'])} | "
+                 f"{fmt_stats(cr['n_cracks'])} | {lengths} | {fmt_stats(cr['n_isolated'])} | "
+                 f"{fmt_stats(cr['n_small_clusters'])} | {fr} (of {o['n_oriented']}) | {tb} | "
                  f"{o['kinds']['tension']} / {o['kinds']['shear']} | "
                  f"{_cell(cr['cause'] or '—')} |")
 
@@ -777,7 +444,7 @@ def build_report(runs, out_dir, figures=None, command=None, detector=True):
     L += ["", "## Per velocity", "",
           "| quantity | " + " | ".join(f"{v} m/s" for v in groups) + " |",
           "|---|" + "---|" * len(groups)]
-    for label, path, scale, digits in SUMMARY_ITEMS:
+    for label, path, scale, digits in summary_items():
         vals = [fmt(stats(get(m, path) for m in ms), scale, digits) for ms in groups.values()]
         L.append(f"| {label} | " + " | ".join(vals) + " |")
 
@@ -806,7 +473,7 @@ def build_report(runs, out_dir, figures=None, command=None, detector=True):
     report.write_text("\n".join(L) + "\n")
 
     agg = {str(v): {label: stats(get(m, path) for m in ms)
-                    for label, path, _, _ in SUMMARY_ITEMS} for v, ms in groups.items()}
+                    for label, path, _, _ in summary_items()} for v, ms in groups.items()}
     metrics = {
         "command": cmd, "generated": now.isoformat(timespec="seconds"), "git": git,
         "partial": bool(partial), "problems": partial,
@@ -828,7 +495,7 @@ def build_report(runs, out_dir, figures=None, command=None, detector=True):
         "details": [{k: r[k] for k in ("id", "figure", "paper", "experiment", "project", "how")}
                     for r in details]}
     mpath = out_dir / "metrics.json"
-    mpath.write_text(json.dumps(clean(metrics), indent=2) + "\n")
+    mpath.write_text(json.dumps(json_ready(metrics), indent=2) + "\n")
     return report, mpath
 
 

@@ -945,7 +945,6 @@ def reference_state(universe, params, **kwargs):
 
 COMPLETE_NAME = "complete.json"
 ENERGY_NAME = "energy.txt"
-ALL_ANALYSES = ("front", "stress", "freesurface", "vortices", "distributions", "ejecta")
 
 
 @dataclass(frozen=True)
@@ -1067,7 +1066,7 @@ def _text_steps(path):
     return steps, None
 
 
-def inspect_run(path, analyses=ALL_ANALYSES):
+def inspect_run(path, analyses=None):
     """Check a run folder for the analyses ``analyses``: a :class:`RunCheck`.
 
     The checks: ``complete.json`` (the run reached its end: written last by the deck) with
@@ -1084,7 +1083,8 @@ def inspect_run(path, analyses=ALL_ANALYSES):
         problems.append(Problem(str(path), "not a directory (expected a run folder with "
                                            "run.json, dump.lammpstrj.gz, complete.json)"))
         return RunCheck(path, problems)
-    analyses = tuple(analyses or ALL_ANALYSES)
+    def runs(name):
+        return not analyses or name in analyses
     rj = path / RUN_JSON_NAME
     params = None
     data = None
@@ -1101,7 +1101,7 @@ def inspect_run(path, analyses=ALL_ANALYSES):
             data = None
     if data is not None:
         need = list(REQUIRED_KEYS)
-        if "freesurface" in analyses and (path / FS_GRAINS_NAME).is_file():
+        if runs("freesurface") and (path / FS_GRAINS_NAME).is_file():
             need += list(FS_KEYS)
         missing = RunParams.missing_keys(data, need)
         if missing:
@@ -1173,7 +1173,7 @@ def inspect_run(path, analyses=ALL_ANALYSES):
     # the other outputs
     if params is not None:
         br = path / BREAKS_NAME
-        if "ejecta" in analyses or br.is_file():
+        if runs("ejecta") or br.is_file():
             if not br.is_file():
                 problems.append(Problem(str(br), "missing: the broken links (dump local of "
                                                  "compute dm2/break/local) that the ejecta "
@@ -1186,7 +1186,7 @@ def inspect_run(path, analyses=ALL_ANALYSES):
                 _check_steps(problems, br, bsteps, params.dump_every, n_steps, "blocks",
                              bool(damage))
         fs = path / FS_GRAINS_NAME
-        if "freesurface" in analyses and fs.is_file() and params.fs_every:
+        if runs("freesurface") and fs.is_file() and params.fs_every:
             _, blocks, damage = _fs_blocks(fs)
             if damage:
                 problems.append(Problem(str(fs), damage.replace(f"{fs}: ", "", 1),
@@ -1204,7 +1204,7 @@ def inspect_run(path, analyses=ALL_ANALYSES):
     return RunCheck(path, problems, params, n_frames)
 
 
-def check_run(path, analyses=ALL_ANALYSES):
+def check_run(path, analyses=None):
     """The problems of a run folder (a list of :class:`Problem`, empty when it is whole and
     consistent), for the analyses ``analyses``; see :func:`inspect_run`."""
     return inspect_run(path, analyses).problems

@@ -26,6 +26,8 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from ..rundir import wrap_periodic
+from ..tabulate import stats
+from ..validation import get
 
 #: breaks closer than this are connected (m)
 CRACK_LINK = 1.5e-6
@@ -192,4 +194,47 @@ def crack_summary(breaks, mask, cos_y, width, x0=0.0, link=CRACK_LINK,
         in_crack = cr["crack_of"] >= 0
         out["orientation_in_cracks"] = orientation_stats(cos[in_crack],
                                                          breaks["kind"][mask][in_crack])
+    return out
+
+
+def crack_overview(groups):
+    """Per velocity, the R12 crack statistics over the seeds: counts (stats), all crack
+    lengths by seed, and the orientation and kind of the interior compression breaks pooled
+    over the seeds (with the reading of :func:`dm2tools.analysis.cracks.cause_sentence`)."""
+    out = {}
+    for v, ms in groups.items():
+        cc = [(m.get("seed"), get(m, "breaks.compression_cracks")) for m in ms]
+        cc = [(s, c) for s, c in cc if c]
+        if not cc:
+            out[v] = None
+            continue
+        nb = len(ANGLE_BINS) - 1
+        counts = np.zeros(nb)
+        tension = np.zeros(nb)
+        kinds = {"tension": 0, "shear": 0}
+        for _, c in cc:
+            o = c.get("orientation") or {}
+            cnt = np.array(o.get("counts") or [0] * nb, dtype=float)
+            counts += cnt
+            tf = [0.0 if t is None else t for t in (o.get("tension_fraction_by_bin")
+                                                    or [0] * nb)]
+            tension += cnt * np.array(tf)
+            for name in kinds:
+                kinds[name] += (o.get("kinds") or {}).get(name, 0)
+        total = counts.sum()
+        pooled = {"angle_bins": list(ANGLE_BINS), "counts": counts.tolist(),
+                  "fractions": [float(c / total) if total else None for c in counts],
+                  "tension_fraction_by_bin": [float(t / c) if c else None
+                                              for t, c in zip(tension, counts)],
+                  "n_oriented": int(total), "kinds": kinds}
+        out[v] = {
+            "n_runs": len(cc),
+            "n_breaks": stats(c["n_breaks"] for _, c in cc),
+            "n_cracks": stats(c["n_cracks"] for _, c in cc),
+            "n_isolated": stats(c["n_isolated"] for _, c in cc),
+            "n_small_clusters": stats(c["n_small_clusters"] for _, c in cc),
+            "n_in_cracks": stats(c["n_in_cracks"] for _, c in cc),
+            "crack_lengths": {str(s): c["crack_lengths"] for s, c in cc},
+            "link": cc[0][1].get("link"), "min_extent": cc[0][1].get("min_extent"),
+            "orientation": pooled, "cause": cause_sentence(pooled)}
     return out

@@ -43,8 +43,9 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from .base import Dm2Analysis
 from ..rundir import wrap_periodic
+from .base import Dm2Analysis
+from .cracks import crack_summary
 
 
 def detached(pos, x0, width, rmax, keep=None):
@@ -247,3 +248,28 @@ class Ejecta(Dm2Analysis):
                 if np.isfinite(f["cos_y"][sel]).any():
                     out["freeing_mean_cos_y"] = float(np.nanmean(f["cos_y"][sel]))
         return out
+
+
+def break_summary(breaks, front, ejecta_results, params, reference):
+    """The broken links of a run for metrics.json (R11-R12): counts by kind and place, and,
+    with the front's metrics (``front``: its summary, or {}), the breaks in compression and
+    the cracks among the interior ones (:func:`dm2tools.analysis.cracks.crack_summary`), with
+    the orientation of the links from ``ejecta_results`` (``break_cos_y``) when the ejecta
+    analysis was run."""
+    gb = breaks["gb"] == 1
+    b = {"total": int(len(gb)), "grain_boundary": int(gb.sum()),
+         "interior": int((~gb).sum()), "tension": int((breaks["kind"] == 1).sum()),
+         "shear": int((breaks["kind"] == 2).sum())}
+    f = front or {}
+    if f and np.isfinite(f.get("shock_speed", np.nan)) and np.isfinite(f.get("t_arrival",
+                                                                              np.nan)):
+        comp = compression_breaks(breaks, f["t0"], f["front_speed"], f["t_arrival"],
+                                  reference.y_impact, t_impact=params.impact_time)
+        b["in_compression_interior"] = int((comp & ~gb).sum())
+        b["in_compression_grain_boundary"] = int((comp & gb).sum())
+        cos = getattr(ejecta_results, "break_cos_y", None)
+        if cos is not None and len(cos) != len(gb):
+            cos = None
+        b["compression_cracks"] = crack_summary(breaks, comp & ~gb, cos, reference.width,
+                                                reference.x0)
+    return b

@@ -23,10 +23,12 @@ Definitions used (lammps-pkg-dm2/doc/model.md §8, R5-R8):
   crossings of 10 % and 90 % of 2v; to the end of the run if 90 % is never reached).
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..hugoniot import grain_reynolds
 from .base import Dm2Analysis, grains_of
 
 
@@ -180,3 +182,28 @@ class FreeSurfaceVelocity(Dm2Analysis):
 
     def summary(self):
         return self.results.dispersion.summary()
+
+
+def reynolds_summary(dispersion, params, reference):
+    """R9, the grain Reynolds number of the free-surface dispersion (Eq. 19), for metrics.json:
+    the jump-condition density, the run's eta (else Grady's k/p^2), the grain diameter of
+    run.json (else the paper's 12 um) and the mean grain's measured diameter; None without a
+    dispersion at the median point."""
+    if dispersion is None or not np.isfinite(dispersion.du_p):
+        return None
+    p = params
+    hug = p.hugoniot
+    eta = p.eta if p.eta else hug.grady_viscosity(hug.pressure(p.v))
+    rho = hug.density(p.v)
+    dg = p.grain_diameter or p.PAPER_GRAIN_DIAMETER
+    out = {"rho": rho, "eta": eta, "eta_source": "run.json" if p.eta else "Grady k/p^2",
+           "grain_diameter": dg, "du_p": dispersion.du_p,
+           "grain_diameter_source": ("run.json" if p.grain_diameter
+                                     else "the paper's 12 um (run.json has none)"),
+           "re": grain_reynolds(rho, dg, dispersion.du_p, eta)}
+    ref = reference
+    if ref.specimen.any():
+        n_per_grain = np.bincount(np.unique(ref.mol[ref.specimen], return_inverse=True)[1])
+        area = n_per_grain.mean() * p.mass / p.rho0          # per metre of depth
+        out["grain_diameter_measured"] = math.sqrt(4 * area / math.pi)
+    return out

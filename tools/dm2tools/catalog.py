@@ -1,0 +1,574 @@
+"""The declarations of the analyses (:class:`dm2tools.registry.AnalysisSpec`), in one table.
+
+:data:`REGISTRY` holds them in the order the pipeline computes their metrics (each after the
+analyses it uses); :mod:`dm2tools.pipeline`, the ``dm2`` command (:mod:`dm2tools.cli`), the
+figures of a run and the report (:mod:`dm2tools.report`) iterate over it. A new analysis is a
+module (an :class:`~dm2tools.analysis.base.Dm2Analysis` with ``summary()``) plus one
+``REGISTRY.register(AnalysisSpec(...))`` here; see tools/dm2tools/README.md.
+"""
+
+from pathlib import Path
+
+import numpy as np
+
+from . import figures
+from .analysis.cracks import crack_overview
+from .analysis.distributions import GrainVelocityDistributions
+from .analysis.ejecta import Ejecta, break_summary
+from .analysis.freesurface import (FreeSurfaceVelocity, from_grain_histories,
+                                   reynolds_summary)
+from .analysis.front import ShockFront
+from .analysis.stress import ShockStress
+from .analysis.vortices import Vortices
+from .registry import AnalysisSpec, CliOption, Figure, Registry, ReportRow
+from .tabulate import Cell, fmt_stats, stats
+from .validation import get
+
+GPA, UM, NS = 1e-9, 1e6, 1e9
+
+REGISTRY = Registry()
+
+
+def _over_frames(cls, **fixed):
+    """``make`` of an analysis class over the run's frames in memory."""
+    def make(ctx, **options):
+        run = ctx.run
+        return cls(run.frames, run.params, run.reference, **fixed, **options)
+    return make
+
+
+def _summary_of(name):
+    """``metrics`` of an analysis whose section is its ``summary()``."""
+    def metrics(ctx):
+        analysis = ctx.analysis(name)
+        return None if analysis is None else {name: analysis.summary()}
+    return metrics
+
+
+def _front_shock_speed(ctx):
+    return ctx.metrics.get("front", {}).get("shock_speed")
+
+
+_TIME = dict(type=float, default=None, metavar="NS",
+             help="time after impact (ns) of the snapshots (velocity field, vortex zooms, "
+                  "three-grain distributions); default 14 ns below 170 m/s, 18 ns above (the "
+                  "paper's Figs. 6 and 9)")
+
+
+def _time_option(keyword):
+    return CliOption("--time", _TIME, keyword, convert=lambda ns: ns * NS)
+
+
+# ---------------------------------------------------------------------------------------------
+# the shock front (R2)
+
+
+def _length_note(c):
+    return f"specimen {c.q('specimen_width', UM, 3)} × {c.q('specimen_length', UM, 3)} µm"
+
+
+def _front_project(groups):
+    c = Cell(groups, 89)
+    return c.done(f"mean {c.q('front.at_time.mean', UM, 3)} µm, 5–95 % of the columns "
+                  f"{c.q('front.at_time.p05', UM, 3)}–"
+                  f"{c.q('front.at_time.p95', UM, 3)} µm, "
+                  f"min–max {c.q('front.at_time.min', UM, 3)}–"
+                  f"{c.q('front.at_time.max', UM, 3)} µm, roughness (std) "
+                  f"{c.q('front.at_time.std', UM, 2)} µm; U_s = "
+                  f"{c.q('front.shock_speed', 1, 4, 'm/s')} (jump conditions "
+                  f"{c.q('front.shock_speed_jump', 1, 4, 'm/s')})")
+
+
+def _front_extra(groups):
+    c = Cell(groups, 89)
+    if not c.runs:
+        return {}
+    parts = []
+    if c.mean_only("front.at_time.p05", UM) != "—":
+        parts.append(f"5–95 % of the columns (means) "
+                     f"{c.mean_only('front.at_time.p05', UM)}–"
+                     f"{c.mean_only('front.at_time.p95', UM)} µm, roughness "
+                     f"{c.q('front.at_time.std', UM, 2)} µm")
+    parts.append(f"U_s = {c.q('front.shock_speed', 1, 4, 'm/s')} (jump conditions "
+                 f"{c.q('front.shock_speed_jump', 1, 4, 'm/s')})")
+    return {89: "; ".join(parts)}
+
+
+REGISTRY.register(AnalysisSpec(
+    name="front",
+    help="the shock front per column, its roughness and U_s (R2)",
+    make=_over_frames(ShockFront),
+    metrics=_summary_of("front"),
+    rows=("R2",),
+    report_rows=(ReportRow(
+        id="R2", figure="wave front at 14 ns, 89 m/s",
+        paper="non-uniform, 35–45 µm from the impact end", experiment="—",
+        project=_front_project, extra=_front_extra,
+        how="per 2 µm column, the first crossing of u_y = v/2 scanning down from the "
+            "undisturbed side (1 µm cells, linear interpolation); heights in the lab from the "
+            "impact end; statistics over the columns at the dump frame nearest 14 ns; U_s "
+            "(relative to the material ahead) = least-squares slope of the mean front against "
+            "time + v"),),
+    summary_items=(("U_s (m/s)", "front.shock_speed", 1, 4),
+                   ("U_s jump (m/s)", "front.shock_speed_jump", 1, 4)),
+    options=(_time_option("time_of_interest"),),
+    figures=(Figure("front_xt", figures.front_xt),),
+))
+
+
+# ---------------------------------------------------------------------------------------------
+# the stress behind the front (R1)
+
+
+def _stress_metrics(ctx):
+    stress = ctx.analysis("stress")
+    if stress is None:
+        return None
+    return {"stress": stress.summary(shock_speed=_front_shock_speed(ctx))}
+
+
+def _stress_project(groups):
+    c = Cell(groups, 250)
+    return c.done(f"p = {c.q('stress.pressure', GPA, 3, 'GPa')}; longitudinal -σyy = "
+                  f"{c.q('stress.stress_yy', GPA, 3, 'GPa')}; jump conditions "
+                  f"{c.q('stress.pressure_jump', GPA, 3, 'GPa')}; ρ0 U_s u_p with the "
+                  f"measured U_s, u_p: {c.q('stress.pressure_momentum_jump', GPA, 3, 'GPa')}")
+
+
+def _stress_extra(groups):
+    c = Cell(groups, 250)
+    if not c.runs:
+        return {}
+    return {250: f"−σyy {c.q('stress.stress_yy', GPA, 3, 'GPa')}, jump conditions "
+                 f"{c.q('stress.pressure_jump', GPA, 3, 'GPa')}"}
+
+
+REGISTRY.register(AnalysisSpec(
+    name="stress",
+    help="the pressure behind the front against the jump conditions (R1)",
+    make=_over_frames(ShockStress),
+    metrics=_stress_metrics,
+    uses=("front",),
+    rows=("R1",),
+    report_rows=(ReportRow(
+        id="R1", figure="steady shock pressure behind the front, 250 m/s", paper="8.0 GPa",
+        experiment="jump conditions 9.6 GPa", project=_stress_project, extra=_stress_extra,
+        how="per frame, mean of press = -(σxx+σyy)/2 (compute dm2/stress/atom, Eq. 1) over "
+            "the elements from 3 µm above the impact end to 4 µm below the front of their "
+            "2 µm column, in the frames with the mean front 15 µm in and still inside; mean "
+            "over those frames"),),
+    summary_items=(("p behind front (GPa)", "stress.pressure", GPA, 3),
+                   ("p jump (GPa)", "stress.pressure_jump", GPA, 3)),
+    figures=(Figure("stress_history", figures.stress_history),),
+))
+
+
+# ---------------------------------------------------------------------------------------------
+# the free surface (R5-R8)
+
+
+def _surface_conclude(ctx):
+    """The free-surface dispersion: from fs_grains.txt when the run has it (whether or not the
+    dump's free-surface analysis was run), else from that analysis."""
+    run = ctx.run
+    from_dump = ctx.analysis("freesurface")
+    surface = None
+    if run.has_fs_grains:
+        surface = from_grain_histories(run.fs_grains(), run.params)
+    elif from_dump is not None:
+        ctx.notes.append(f"{run.path / 'fs_grains.txt'} is missing: free-surface grain "
+                         "velocities taken from the dump")
+    if surface is None and from_dump is not None:
+        surface = from_dump.results.dispersion
+    elif surface is not None and from_dump is not None:
+        # place the chunk file's grains across the width, from the dump's surface grains
+        fs = from_dump.results
+        where = dict(zip(fs.grains.tolist(), fs.grain_x))
+        x = np.array([where.get(int(g), np.nan) for g in surface.grains])
+        surface.grain_x = x if np.isfinite(x).all() else None
+    ctx.surface = surface
+
+
+def _surface_metrics(ctx):
+    if ctx.surface is None:
+        return None
+    out = ctx.surface.summary()
+    from_dump = ctx.analysis("freesurface")
+    if from_dump is not None and ctx.surface.source != "dump":
+        out["dump_cross_check"] = from_dump.summary()
+    return {"freesurface": out}
+
+
+def _du_fs_row(rid, v, paper, experiment):
+    def project(groups):
+        c = Cell(groups, v)
+        return c.done(f"{c.q('freesurface.du_fs', 1, 3, 'm/s')} over "
+                      f"{c.q('freesurface.n_grains', 1, 3)} surface grains, at "
+                      f"t = {c.q('freesurface.t_median', NS, 3, 'ns')}")
+
+    def extra(groups):
+        c = Cell(groups, v)
+        if not c.runs:
+            return {}
+        return {v: f"over {c.q('freesurface.n_grains', 1, 3)} surface grains at "
+                   f"{c.q('freesurface.t_median', NS, 3, 'ns')}"}
+
+    return ReportRow(
+        id=rid, figure=f"free-surface dispersion Δu_FS, {v} m/s", paper=paper,
+        experiment=experiment, project=project, extra=extra,
+        how="standard deviation (ddof 1) over the surface grains of each grain's mean "
+            "u_FS = vy + v (its elements that start at the free surface), interpolated to "
+            "the first time the mean over the grains reaches v (half of the 2v rise)")
+
+
+def _r7_project(groups):
+    parts = []
+    for v in (89, 175, 250):
+        c = Cell(groups, v)
+        parts.append(f"{v}: " + c.done(c.q("freesurface.du_p_over_up", 1, 2)))
+    return "; ".join(parts)
+
+
+def _r8_project(groups):
+    parts = []
+    for v in (89, 250):
+        c = Cell(groups, v)
+        parts.append(f"{v}: " + c.done(f"{c.q('freesurface.t_max_dispersion', NS, 3, 'ns')} "
+                                       f"({_length_note(c)})"))
+    return "; ".join(parts)
+
+
+def _r8_extra(groups):
+    out = {}
+    for v in (89, 250):
+        c = Cell(groups, v)
+        if c.runs:
+            out[v] = f"specimen length {c.q('specimen_length', UM, 3)} µm"
+    return out
+
+
+def _has_surface(analysis):
+    return analysis.surface is not None
+
+
+REGISTRY.register(AnalysisSpec(
+    name="freesurface",
+    help="free-surface velocity per surface grain and its dispersion (R5-R8)",
+    make=_over_frames(FreeSurfaceVelocity),
+    conclude=_surface_conclude,
+    metrics=_surface_metrics,
+    rows=("R5", "R6", "R7", "R8"),
+    report_rows=(
+        _du_fs_row("R5", 89, "13.5 m/s", "14 m/s (Mescheryakov, 178 m/s symmetric)"),
+        _du_fs_row("R6", 250, "44.6 m/s", "—"),
+        ReportRow(id="R7", figure="Δu_p / u_p (Δu_p = Δu_FS / 2)",
+                  paper="0.076 (89); 0.083 (175); 0.089 (250)",
+                  experiment="steel 12.4/139 = 0.089", project=_r7_project,
+                  how="Δu_p = Δu_FS / 2 at the median point, over u_p = v"),
+        ReportRow(id="R8", figure="time of the largest dispersion after impact",
+                  paper="40.8 ns (89), 33.5 ns (250)", experiment="—", project=_r8_project,
+                  extra=_r8_extra,
+                  how="time of the largest standard deviation over the grains during the rise "
+                      "(between the mean's crossings of 10 % and 90 % of 2v); depends on the "
+                      "specimen length")),
+    summary_items=(("Δu_FS (m/s)", "freesurface.du_fs", 1, 3),
+                   ("Δu_p/u_p", "freesurface.du_p_over_up", 1, 2),
+                   ("t median (ns)", "freesurface.t_median", NS, 3),
+                   ("t max dispersion (ns)", "freesurface.t_max_dispersion", NS, 3)),
+    figures=(Figure("free_surface_deviation", figures.surface_deviations, _has_surface),
+             Figure("free_surface_history", figures.surface_histories, _has_surface)),
+))
+
+
+# ---------------------------------------------------------------------------------------------
+# the grain Reynolds number (R9), from the free-surface dispersion
+
+
+def _reynolds_metrics(ctx):
+    out = reynolds_summary(ctx.surface, ctx.run.params, ctx.run.reference)
+    return None if out is None else {"reynolds": out}
+
+
+def _reynolds_project(groups):
+    parts = []
+    for v in (89, 250):
+        c = Cell(groups, v)
+        parts.append(f"{v}: " + c.done(f"{c.q('reynolds.re', 1, 2)} (ρ "
+                                       f"{c.q('reynolds.rho', 1e-3, 3, 'g/cm³')}, η "
+                                       f"{c.q('reynolds.eta', 1, 3, 'Pa s')})"))
+    return "; ".join(parts)
+
+
+REGISTRY.register(AnalysisSpec(
+    name="reynolds",
+    help="the grain Reynolds number of the free-surface dispersion (R9)",
+    make=None,
+    metrics=_reynolds_metrics,
+    uses=("freesurface",),
+    rows=("R9",),
+    report_rows=(ReportRow(
+        id="R9", figure="grain Reynolds number Re = ρ D Δu_p / η, D = 12 µm",
+        paper="0.029 (89); 0.87 (250)", experiment="Mescheryakov's threshold ~1",
+        project=_reynolds_project,
+        how="ρ the jump-condition density, D = 12 µm, Δu_p of R5/R6, η = C_n of the run "
+            "(Grady's k/p² at the jump pressure)"),),
+    summary_items=(("Re", "reynolds.re", 1, 2),),
+))
+
+
+# ---------------------------------------------------------------------------------------------
+# vortices (R3, R4)
+
+
+def _vortex_cell(groups, v):
+    c = Cell(groups, v)
+    if c.missing:
+        return c.missing
+    text = c.done(f"at the snapshot ({c.q('vortices.time_of_interest', NS, 3, 'ns')}) "
+                  f"{c.q('vortices.snapshot_count', 1, 3)} vortices, median d "
+                  f"{c.q('vortices.snapshot_median_diameter', UM, 3, 'µm')}; all frames: "
+                  f"{c.q('vortices.n_vortices', 1, 3)} detections, median d "
+                  f"{c.q('vortices.median_diameter', UM, 3, 'µm')}, v_θ "
+                  f"{c.q('vortices.median_v_theta', 1, 3, 'm/s')}, shear rate "
+                  f"{c.q('vortices.median_shear_rate', 1, 2, '1/s')}, median lifetime "
+                  f"{c.q('vortices.median_lifetime', NS, 2, 'ns')}; at a grain boundary or "
+                  f"triple point: {c.q('vortices.boundary_fraction', 1, 2)}")
+    snap = get(c.runs[0], "vortices.snapshot") or []
+    if snap:
+        big = "; ".join(f"d {s['diameter'] * UM:.1f} µm, v_θ {s['v_theta']:.0f} m/s, "
+                        f"{s['location']}" for s in snap[:2])
+        text += f"; the largest two in {Path(c.runs[0]['run']).name}: {big}"
+    return text
+
+
+def _size_ratio(groups):
+    a = stats(get(m, "vortices.median_diameter") for m in groups.get(89, []))
+    b = stats(get(m, "vortices.median_diameter") for m in groups.get(250, []))
+    if a is None or b is None or not b["mean"]:
+        return ""
+    return f"; size ratio 89/250 = {a['mean'] / b['mean']:.2g}"
+
+
+def _r3_extra(groups):
+    c = Cell(groups, 89)
+    if not c.runs:
+        return {}
+    locs = {}
+    for m in c.runs:
+        snap = get(m, "vortices.snapshot") or []
+        if snap:
+            locs[snap[0]["location"]] = locs.get(snap[0]["location"], 0) + 1
+    where = ", ".join(f"{name} {n}" for name, n in sorted(locs.items()))
+    return {89: f"median lifetime {c.q('vortices.median_lifetime', NS, 2, 'ns')}"
+                + (f"; the largest lies in: {where} (runs)" if where else "")}
+
+
+def _r4_extra(groups):
+    c = Cell(groups, 250)
+    if not c.runs:
+        return {}
+    return {250: f"{c.q('vortices.snapshot_count', 1, 3)} vortices at "
+                 f"{c.q('vortices.time_of_interest', NS, 3, 'ns')}"}
+
+
+REGISTRY.register(AnalysisSpec(
+    name="vortices",
+    help="vortices: centres, diameters, v_theta, shear rate, lifetime, location (R3-R4)",
+    make=_over_frames(Vortices),
+    metrics=_summary_of("vortices"),
+    rows=("R3", "R4"),
+    report_rows=(
+        ReportRow(id="R3", figure="vortices, 89 m/s",
+                  paper="transient (lifetime a few ns), 10–15 µm across, one inside a grain, "
+                        "one at a triple point; ~50 m/s; shear rate ~1e7 1/s",
+                  experiment="—", project=lambda groups: _vortex_cell(groups, 89),
+                  extra=_r3_extra,
+                  how="Graftieaux's Γ2 > 2/π cores on the gridded field (0.5 µm; Galilean "
+                      "invariant, no bulk removal needed), a Lamb–Oseen vortex in a strained "
+                      "background fitted to the element velocities: diameter 2 × 1.1209 r_c, "
+                      "v_θ its peak, shear rate v_θ/r_v; grains holding ≥ 15 % of the "
+                      "elements within r_v; tracked over frames → lifetime"),
+        ReportRow(id="R4", figure="vortices, 250 m/s",
+                  paper="ubiquitous, < 5 µm; ~3× smaller than at 89 m/s", experiment="—",
+                  project=lambda groups: _vortex_cell(groups, 250) + _size_ratio(groups),
+                  extra=_r4_extra,
+                  how="as R3; the size ratio is the median diameter over all frames at 89 m/s "
+                      "over that at 250 m/s")),
+    summary_items=(("vortices (all frames)", "vortices.n_vortices", 1, 3),
+                   ("median vortex d (µm)", "vortices.median_diameter", UM, 3)),
+    options=(_time_option("time_of_interest"),),
+    figures=(Figure("velocity_field", figures.velocity_field, lambda analysis: True),
+             Figure("vortex_zoom", figures.vortex_zooms)),
+))
+
+
+# ---------------------------------------------------------------------------------------------
+# particle-velocity distributions in the grains, relaxation (R10)
+
+
+def _distributions_metrics(ctx):
+    dist = ctx.analysis("distributions")
+    if dist is None:
+        return None
+    out = dist.summary(shock_speed=_front_shock_speed(ctx))
+    r = dist.results
+    # the curve the relaxation length is read from (why there is none, when there is none)
+    out["relaxation_curve"] = {
+        "distance": r.relaxation_bins, "fraction_non_maxwellian": r.relaxation_fraction,
+        "counts": r.relaxation_counts, "max_fraction": dist.max_fraction}
+    return {"distributions": out}
+
+
+def _distributions_project(groups):
+    c = Cell(groups, 89)
+    return c.done(f"τ = l/U_s = {c.q('distributions.relaxation_time', NS, 3, 'ns')}, "
+                  f"l = {c.q('distributions.relaxation_length', UM, 3, 'µm')}; p(normal) "
+                  f"A {c.q('distributions.grains.A.p_normal', 1, 2)}, B "
+                  f"{c.q('distributions.grains.B.p_normal', 1, 2)}, C "
+                  f"{c.q('distributions.grains.C.p_normal', 1, 2)}")
+
+
+def _distributions_extra(groups):
+    c = Cell(groups, 89)
+    if not c.runs:
+        return {}
+    return {89: f"l = {c.q('distributions.relaxation_length', UM, 3, 'µm')}"}
+
+
+REGISTRY.register(AnalysisSpec(
+    name="distributions",
+    help="particle-velocity distributions in grains, relaxation (R10)",
+    make=_over_frames(GrainVelocityDistributions),
+    metrics=_distributions_metrics,
+    uses=("front",),
+    rows=("R10",),
+    report_rows=(ReportRow(
+        id="R10", figure="distribution in three grains (front, just behind, farther), 89 m/s",
+        paper="Poisson-like in the front → Maxwellian behind; multi-peaked; "
+              "τ = l/U_s ≈ 11.5 ns",
+        experiment="—", project=_distributions_project, extra=_distributions_extra,
+        how="per grain, D'Agostino–Pearson K² normality test of u_y = vy + v; l: the first "
+            "distance behind the front (6 µm bins, all frames) from which ≤ 20 % of the grains "
+            "reject normality (p < 0.05); A, B, C: grains nearest 0, l/2 and l behind the "
+            "front at 14 ns"),),
+    summary_items=(("τ relaxation (ns)", "distributions.relaxation_time", NS, 3),),
+    options=(_time_option("time"),
+             CliOption("--grains", dict(type=int, nargs=3, metavar=("A", "B", "C"),
+                                        help="molecule ids of the three grains of the "
+                                             "distribution figure (default: in the front, "
+                                             "l/2 and l behind it)"), "grains")),
+    figures=(Figure("distributions", figures.distributions),),
+))
+
+
+# ---------------------------------------------------------------------------------------------
+# ejecta (R11)
+
+
+def _make_ejecta(ctx, **options):
+    run = ctx.run
+    return Ejecta(run.frames, run.params, run.reference, breaks=ctx.breaks, **options)
+
+
+def _ejecta_metrics(ctx):
+    ejecta = ctx.analysis("ejecta")
+    if ejecta is None:
+        return None
+    arrival = ctx.metrics.get("front", {}).get("t_arrival")
+    return {"ejecta": ejecta.summary(after=arrival)}
+
+
+def _ejecta_project(groups):
+    parts = []
+    for v in (250, 89):
+        c = Cell(groups, v)
+        parts.append(f"{v}: " + c.done(
+            f"{c.q('ejecta.n_ejecta_final', 1, 3)} ejected elements (and "
+            f"{c.q('ejecta.n_before', 1, 3)} detached before the wave arrived), at "
+            f"{c.q('ejecta.ratio', 1, 3)} × u_FS, angle to +y {c.q('ejecta.angle_deg', 1, 2)}°, "
+            f"grain-boundary share of the freeing breaks "
+            f"{c.q('ejecta.freeing_gb_fraction', 1, 2)}, their mean |cos(link, y)| "
+            f"{c.q('ejecta.freeing_mean_cos_y', 1, 2)}"))
+    return "; ".join(parts)
+
+
+def _ejecta_extra(groups):
+    c = Cell(groups, 250)
+    if not c.runs:
+        return {}
+    return {250: f"at {c.q('ejecta.ratio', 1, 3)} × u_FS, {c.q('ejecta.angle_deg', 1, 2)}° to +y"}
+
+
+REGISTRY.register(AnalysisSpec(
+    name="ejecta",
+    help="ejecta from the free surface and the breaks that freed them (R11-R12)",
+    make=_make_ejecta,
+    metrics=_ejecta_metrics,
+    uses=("front",),
+    rows=("R11",),
+    report_rows=(ReportRow(
+        id="R11", figure="ejection from the back free surface",
+        paper="at 250 m/s, none at 89 m/s; grain-boundary cracks parallel to the surface; "
+              "almost along the wave direction at ~1.3× the mean free-surface velocity",
+        experiment="ejecta reported by Remiot et al.", project=_ejecta_project,
+        extra=_ejecta_extra,
+        how="elements outside the largest cluster of pairs closer than r_max (so certainly "
+            "not linked), above the free surface and faster than it by > 5 % of v, at the "
+            "last frame, counted if first detached after the front reached the free surface; "
+            "velocities in the specimen's initial frame (u = vy + v); freeing breaks: the "
+            "breaks.dump links of those elements"),),
+    summary_items=(("ejecta (elements)", "ejecta.n_ejecta_final", 1, 3),),
+    figures=(Figure("ejecta", figures.ejecta),),
+))
+
+
+# ---------------------------------------------------------------------------------------------
+# the broken links, cracks in compression (R12), from breaks.dump
+
+
+def _breaks_metrics(ctx):
+    if ctx.breaks is None:
+        return None
+    ejecta = ctx.analysis("ejecta")
+    return {"breaks": break_summary(ctx.breaks, ctx.metrics.get("front", {}),
+                                    ejecta.results if ejecta is not None else None,
+                                    ctx.run.params, ctx.run.reference)}
+
+
+def _breaks_project(groups):
+    c = Cell(groups, 89)
+    return c.done(f"{c.q('breaks.in_compression_interior', 1, 3)} interior breaks "
+                  f"(grain boundary: {c.q('breaks.in_compression_grain_boundary', 1, 3)}; "
+                  f"all breaks of the run: {c.q('breaks.total', 1, 3)}); cracks among the "
+                  f"interior ones {c.q('breaks.compression_cracks.n_cracks', 1, 3)}, "
+                  f"isolated broken links "
+                  f"{c.q('breaks.compression_cracks.n_isolated', 1, 3)}")
+
+
+def _breaks_extra(groups):
+    cr = crack_overview(groups).get(89)
+    if not cr:
+        return {}
+    return {89: f"{fmt_stats(cr['n_breaks'])} interior breaks in compression: "
+                f"{fmt_stats(cr['n_isolated'])} isolated, "
+                f"{fmt_stats(cr['n_small_clusters'])} small clusters"
+                + (f"; {cr['cause']}" if cr.get("cause") else "")}
+
+
+REGISTRY.register(AnalysisSpec(
+    name="breaks",
+    help="the broken links of breaks.dump, cracks in compression (R12)",
+    make=None,
+    metrics=_breaks_metrics,
+    uses=("front", "ejecta"),
+    rows=("R12",),
+    report_rows=(ReportRow(
+        id="R12", figure="fracture inside grains under compression, 89 m/s", paper="none seen",
+        experiment="shear bands and fracture (Fig. 8)", project=_breaks_project,
+        extra=_breaks_extra,
+        how="breaks.dump links with gb = 0 that broke behind the front (the fit of the front) "
+            "and more than 3 µm from the impact end, before the front reached the free "
+            "surface; cracks: clusters of their midpoints (connected within 1.5 µm) at least "
+            "3 µm long"),),
+    summary_items=(("breaks (all)", "breaks.total", 1, 3),),
+))
