@@ -17,15 +17,8 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-
-def repo_root(start=None):
-    """The repository root: the first folder up from ``start`` (default: cwd) with inputs/ and
-    tools/, else the one this package sits in."""
-    here = Path(start or os.getcwd()).resolve()
-    for d in (here, *here.parents):
-        if (d / "inputs").is_dir() and (d / "tools").is_dir():
-            return d
-    return Path(__file__).resolve().parents[2]
+from .pipeline import analyze_and_report
+from .repo import repo_root
 
 
 @dataclass(frozen=True)
@@ -174,7 +167,6 @@ def run_campaign(deck, velocities, seeds, out_root, np=1, lmp="lmp", mpirun="mpi
                                f"run reached its end); see {r.out / 'screen.txt'}")
         r.done = True
     if analyze:
-        from .cli import analyze_and_report
         analyze_and_report([r.out for r in runs], report_dir, verbose=verbose, echo=echo,
                            command=command, reuse=reuse, partial=partial)
     return runs

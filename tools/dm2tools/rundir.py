@@ -27,6 +27,7 @@ import gzip
 import json
 import zlib
 import warnings
+import weakref
 from dataclasses import dataclass, field, fields
 from functools import cached_property
 from pathlib import Path
@@ -35,6 +36,7 @@ import numpy as np
 import MDAnalysis as mda
 from MDAnalysis.coordinates.LAMMPS import DumpReader
 
+from .copper import break_distance, element_mass
 from .hugoniot import Hugoniot
 
 #: columns of the impact dumps the analyses read beyond id, x, y, z, vx, vy, vz
@@ -118,10 +120,11 @@ class RunParams:
     PAPER_GRAIN_DIAMETER = 12e-6
 
     def __post_init__(self):
+        # the decks' own: copper.in's formulas of the run's d and rho0
         if self.rmax is None:
-            self.rmax = 1.01 * self.d
+            self.rmax = break_distance(self.d)
         if self.mass is None:
-            self.mass = self.rho0 * np.sqrt(3.0) / 2.0 * self.d ** 2
+            self.mass = element_mass(self.rho0, self.d)
 
     @property
     def impact_time(self):
@@ -526,16 +529,8 @@ class FrameStore:
 
     def frame(self, i, params):
         """Frame ``i`` as :meth:`Frame.from_ts` makes it from MDAnalysis's timestep."""
-        origin = self.origins[i]
-        pos = self.pos[i].astype(np.float64) + origin[:2]
-        vel = self.vel[i].astype(np.float64)
-        u = vel.copy()
-        u[:, 1] += params.v
-        step = int(self._steps[i])
-        lengths = self.lengths[i][:2].astype(np.float64)
-        box = (origin[0], origin[0] + lengths[0], origin[1], origin[1] + lengths[1])
-        return Frame(step, step * params.dt - params.impact_time, pos, vel, u, box,
-                     dict(self.data[i]))
+        return Frame.build(int(self._steps[i]), self.origins[i], self.pos[i], self.vel[i],
+                           self.lengths[i], dict(self.data[i]), params)
 
     def reference(self, params, **kwargs):
         """The :class:`Reference` of the first frame (as :func:`reference_state`)."""
@@ -560,19 +555,28 @@ class Frame:
     data: dict
 
     @classmethod
-    def from_ts(cls, ts, params, index=None):
-        sel = slice(None) if index is None else index
-        origin = ts.data.get("origin", np.zeros(3))
-        pos = ts.positions[sel, :2].astype(np.float64) + origin[:2]
-        vel = ts.velocities[sel, :2].astype(np.float64)
+    def build(cls, step, origin, positions, velocities, lengths, data, params):
+        """The frame of dump step ``step`` from the reader's arrays: ``positions`` (N, >= 2)
+        relative to the box's lower corner ``origin`` (3,), ``velocities`` (N, >= 2) in the
+        lab frame and the box ``lengths`` (>= 2,), as MDAnalysis stores them (float32);
+        ``data`` the extra columns."""
+        pos = positions[:, :2].astype(np.float64) + origin[:2]
+        vel = velocities[:, :2].astype(np.float64)
         u = vel.copy()
         u[:, 1] += params.v
-        step = int(ts.data["step"])
-        lengths = ts.dimensions[:2].astype(np.float64)
+        lengths = np.asarray(lengths[:2]).astype(np.float64)
         box = (origin[0], origin[0] + lengths[0], origin[1], origin[1] + lengths[1])
+        return cls(step, step * params.dt - params.impact_time, pos, vel, u, box, data)
+
+    @classmethod
+    def from_ts(cls, ts, params, index=None):
+        """The frame of an MDAnalysis timestep of :class:`DM2DumpReader` (``index``: of those
+        atoms only)."""
+        sel = slice(None) if index is None else index
         data = {k: np.asarray(v)[sel] for k, v in ts.data.items()
                 if isinstance(v, np.ndarray) and v.shape[:1] == (ts.n_atoms,)}
-        return cls(step, step * params.dt - params.impact_time, pos, vel, u, box, data)
+        return cls.build(int(ts.data["step"]), ts.data.get("origin", np.zeros(3)),
+                         ts.positions[sel], ts.velocities[sel], ts.dimensions, data, params)
 
     def column(self, name):
         """An extra column, or a KeyError saying that the dump does not have it."""
@@ -904,10 +908,15 @@ class RunDir:
         return int(np.argmin(np.abs(times - time)))
 
 
+#: the frame steps of each open dump reader (:func:`frame_steps`), forgotten with the reader
+_READER_STEPS = weakref.WeakKeyDictionary()
+
+
 def frame_steps(universe):
-    """Time steps of all frames of a dump Universe, from the frame headers (cached)."""
+    """Time steps of all frames of a dump Universe, from the frame headers (read once per
+    reader)."""
     traj = universe.trajectory
-    cache = getattr(traj, "_dm2_steps", None)
+    cache = _READER_STEPS.get(traj)
     if cache is None:
         opener = gzip.open if str(traj.filename).endswith(".gz") else open
         steps = []
@@ -917,7 +926,7 @@ def frame_steps(universe):
                 if line.startswith("ITEM: TIMESTEP"):
                     steps.append(int(next(lines)))
         cache = np.array(steps[: traj.n_frames], dtype=np.int64)
-        traj._dm2_steps = cache
+        _READER_STEPS[traj] = cache
     return cache
 
 
@@ -936,7 +945,6 @@ def reference_state(universe, params, **kwargs):
 
 COMPLETE_NAME = "complete.json"
 ENERGY_NAME = "energy.txt"
-ALL_ANALYSES = ("front", "stress", "freesurface", "vortices", "distributions", "ejecta")
 
 
 @dataclass(frozen=True)
@@ -1058,7 +1066,7 @@ def _text_steps(path):
     return steps, None
 
 
-def inspect_run(path, analyses=ALL_ANALYSES):
+def inspect_run(path, analyses=None):
     """Check a run folder for the analyses ``analyses``: a :class:`RunCheck`.
 
     The checks: ``complete.json`` (the run reached its end: written last by the deck) with
@@ -1075,7 +1083,8 @@ def inspect_run(path, analyses=ALL_ANALYSES):
         problems.append(Problem(str(path), "not a directory (expected a run folder with "
                                            "run.json, dump.lammpstrj.gz, complete.json)"))
         return RunCheck(path, problems)
-    analyses = tuple(analyses or ALL_ANALYSES)
+    def runs(name):
+        return not analyses or name in analyses
     rj = path / RUN_JSON_NAME
     params = None
     data = None
@@ -1092,7 +1101,7 @@ def inspect_run(path, analyses=ALL_ANALYSES):
             data = None
     if data is not None:
         need = list(REQUIRED_KEYS)
-        if "freesurface" in analyses and (path / FS_GRAINS_NAME).is_file():
+        if runs("freesurface") and (path / FS_GRAINS_NAME).is_file():
             need += list(FS_KEYS)
         missing = RunParams.missing_keys(data, need)
         if missing:
@@ -1164,7 +1173,7 @@ def inspect_run(path, analyses=ALL_ANALYSES):
     # the other outputs
     if params is not None:
         br = path / BREAKS_NAME
-        if "ejecta" in analyses or br.is_file():
+        if runs("ejecta") or br.is_file():
             if not br.is_file():
                 problems.append(Problem(str(br), "missing: the broken links (dump local of "
                                                  "compute dm2/break/local) that the ejecta "
@@ -1177,7 +1186,7 @@ def inspect_run(path, analyses=ALL_ANALYSES):
                 _check_steps(problems, br, bsteps, params.dump_every, n_steps, "blocks",
                              bool(damage))
         fs = path / FS_GRAINS_NAME
-        if "freesurface" in analyses and fs.is_file() and params.fs_every:
+        if runs("freesurface") and fs.is_file() and params.fs_every:
             _, blocks, damage = _fs_blocks(fs)
             if damage:
                 problems.append(Problem(str(fs), damage.replace(f"{fs}: ", "", 1),
@@ -1195,7 +1204,7 @@ def inspect_run(path, analyses=ALL_ANALYSES):
     return RunCheck(path, problems, params, n_frames)
 
 
-def check_run(path, analyses=ALL_ANALYSES):
+def check_run(path, analyses=None):
     """The problems of a run folder (a list of :class:`Problem`, empty when it is whole and
     consistent), for the analyses ``analyses``; see :func:`inspect_run`."""
     return inspect_run(path, analyses).problems
