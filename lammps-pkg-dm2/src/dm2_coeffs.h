@@ -49,7 +49,9 @@ enum CoeffFlag {
   X(mu, "mu", 0.0, IN_LINK)                                                                  \
   /* start of the tension plateau (< 0: rmax) and the temperature where it vanishes */       \
   X(rs, "rs", -1.0, GB | IN_BOTH)                                                            \
-  X(tmelt, "tmelt", 0.0, IN_BOTH)
+  X(tmelt, "tmelt", 0.0, IN_BOTH)                                                            \
+  /* central damping coefficient added to cn while the pair closes (mass/time) */            \
+  X(cn_close, "cn/close", 0.0, IN_BOTH)
 
 struct CoeffSpec {
   const char *keyword;

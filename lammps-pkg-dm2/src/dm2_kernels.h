@@ -199,20 +199,22 @@ DM2_INLINE Vec<P> contact_velocity(const Vec<P> &dv, const Axial<P> &wi, const A
   return dv - cross(qj * wj + qi * wi, n);
 }
 
-// central damping force c_n v_n along n (positive when the pair separates). An unlinked
+// central damping force c_n v_n along n (positive when the pair separates), with
+// c_n = cn + cn/close while the pair closes (v_n < 0) and cn while it opens. An unlinked
 // contact (fc >= 0, the repulsive branch) does not pull with contact/damping limited: its
 // damping is at most fc, so that fc - damping >= 0. Links are never limited (they carry
 // tension).
 DM2_INLINE double central_damping(const Coeffs &c, bool linked, double vn, double fc)
 {
-  const double f = c.cn * vn;
+  const double f = (c.cn + (vn < 0.0 ? c.cn_close : 0.0)) * vn;
   return (!linked && c.limit_damping && f > fc) ? fc : f;
 }
 
 // the largest damping rate of a coefficient set (mass/time), for the time-step bound
 inline double damping_rate_bound(const Coeffs &c)
 {
-  return c.cn > c.ct ? c.cn : c.ct;
+  const double cn_max = c.cn + c.cn_close;
+  return cn_max > c.ct ? cn_max : c.ct;
 }
 
 // Velocity Verlet applies a force in two half kicks, one on each side of the force
