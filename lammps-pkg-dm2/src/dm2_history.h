@@ -83,8 +83,10 @@ template <int HistSize> struct Slots {
   static_assert(layout_slots(HistSize) != nullptr, "HistSize must be the size of a layout");
   static constexpr int size = HistSize;
   static constexpr int link = H_LINK;
-  static constexpr int plastic_stretch = central ? (int) C_DPL : (planar ? (int) P_DPL : (int) H_DPL);
-  static constexpr int damping_force = central ? (int) C_FDX : (planar ? (int) P_FDX : (int) H_FDX);
+  static constexpr int plastic_stretch =
+      central ? (int) C_DPL : (planar ? (int) P_DPL : (int) H_DPL);
+  static constexpr int damping_force =
+      central ? (int) C_FDX : (planar ? (int) P_FDX : (int) H_FDX);
   // the tangential spring (layouts with tangential forces only)
   static constexpr int spring = planar ? (int) P_DTX : (int) H_DTX;
 };

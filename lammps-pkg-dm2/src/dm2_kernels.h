@@ -201,13 +201,13 @@ DM2_INLINE Vec<P> contact_velocity(const Vec<P> &dv, const Axial<P> &wi, const A
 
 // central damping force c_n v_n along n (positive when the pair separates), with
 // c_n = cn + cn/close while the pair closes (v_n < 0) and cn while it opens. An unlinked
-// contact (fc >= 0, the repulsive branch) does not pull with contact/damping limited: its
-// damping is at most fc, so that fc - damping >= 0. Links are never limited (they carry
-// tension).
-DM2_INLINE double central_damping(const Coeffs &c, bool linked, double vn, double fc)
+// contact (f_central >= 0, the repulsive branch) does not pull with contact/damping limited:
+// its damping is at most f_central, so that f_central - damping >= 0. Links are never limited
+// (they carry tension).
+DM2_INLINE double central_damping(const Coeffs &c, bool linked, double vn, double f_central)
 {
   const double f = (c.cn + (vn < 0.0 ? c.cn_close : 0.0)) * vn;
-  return (!linked && c.limit_damping && f > fc) ? fc : f;
+  return (!linked && c.limit_damping && f > f_central) ? f_central : f;
 }
 
 // the largest damping rate of a coefficient set (mass/time), for the time-step bound
@@ -295,6 +295,16 @@ DM2_INLINE double conducted_heat(double lambda_dt, double ti, double tj, double 
 // the general law's result to round-off (tests/cpp/test_dm2_fastpath.cpp); false, with
 // nothing changed, sends the pair to the general law
 
+// a link within rfast (dm2_coeffs.h) is below its tension yield force: always at 0 K (rfast <=
+// rs), else tested (compression or tension is as likely: without a branch); the temperature
+// of the pair is asked for only then
+template <class PairTemperature>
+DM2_INLINE bool below_yield(const Coeffs &c, double f_central, PairTemperature pair_temperature)
+{
+  return c.tmelt <= 0.0 ||
+      ((f_central >= 0.0) | (-f_central <= yield_force(c, pair_temperature())));
+}
+
 template <bool P> struct InlineResult {
   Vec<P> f;                  // force on i (j gets -f)
   Axial<P> torque_normal;    // n x (tangential force): torque on i q_i of it, on j q_j
@@ -320,18 +330,16 @@ DM2_INLINE bool central_case(const Coeffs &c, bool linked, const Vec<S::planar> 
   const double rhi = linked ? c.rfast : c.r0;
   if (!((r > c.rmin_inline) & (r <= rhi) & (hist[S::plastic_stretch] == 0.0))) return false;
   const double q = c.r0 * rinv;
-  const double fc = lj12_force(c, q);
-  // (compression or tension is as likely: tested without a branch)
-  if (c.tmelt > 0.0 && linked && !((fc >= 0.0) | (-fc <= yield_force(c, pair_temperature()))))
-    return false;
+  const double f_central = lj12_force(c, q);
+  if (linked && !below_yield(c, f_central, pair_temperature)) return false;
   const double vn = dot(dv, del) * rinv;
-  const double fdn = central_damping(c, linked, vn, fc);
+  const double fdn = central_damping(c, linked, vn, f_central);
   const V fdamp = (fdn * rinv) * del;
   // the stored damping force is central (ct = 0): it works on dv
   out.ediss = half_kick_work(dt, V::load(hist + S::damping_force), dv) +
       half_kick_work(dt, fdn, vn);    // (the work of fdamp = fdn n on dv . n = vn)
   fdamp.store(hist + S::damping_force);
-  out.f = ((fdn - fc) * rinv) * del;
+  out.f = ((fdn - f_central) * rinv) * del;
   out.rinv = rinv;
   out.epot = need_energy ? lj12_energy(c, q) : 0.0;
   return true;
@@ -359,19 +367,18 @@ DM2_INLINE bool link_case(const Coeffs &c, const Vec<S::planar> &del, double r, 
   const V t = rotate_spring(V::load(hist + S::spring), n) + dt * vt;
   const double lim = c.gammay * r;
   const double q = c.r0 * rinv;
-  const double fc = lj12_force(c, q);
+  const double f_central = lj12_force(c, q);
   const double t2 = dot(t, t);
-  if (!((c.gammay < 0.0 || t2 <= lim * lim) &&
-        (c.tmelt <= 0.0 || ((fc >= 0.0) | (-fc <= yield_force(c, pair_temperature()))))))
+  if (!((c.gammay < 0.0 || t2 <= lim * lim) && below_yield(c, f_central, pair_temperature)))
     return false;
-  const double fdn = central_damping(c, true, vn, fc);
+  const double fdn = central_damping(c, true, vn, f_central);
   const V fdamp = fdn * n + c.ct * vt;
   out.ediss = previous_damping_work(c, dt, V::load(hist + S::damping_force), vs, dv) +
       half_kick_work(dt, fdamp, vs);
   t.store(hist + S::spring);
   fdamp.store(hist + S::damping_force);
   const V ftan = c.ct * vt + c.kt * t;
-  out.f = (fdn - fc) * n + ftan;
+  out.f = (fdn - f_central) * n + ftan;
   out.torque_normal = cross(n, ftan);
   out.qi = qi;
   out.qj = qj;

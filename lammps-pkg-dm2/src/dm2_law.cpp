@@ -115,10 +115,10 @@ static void stored_pair(const Coeffs &c, const PairState &s, const double *hist,
     return;
   }
   const V3 n = (1.0 / r) * V3::load(s.del);
-  // a link on the yield plateau was left at its yield length (r - dp = ry): no cap again,
-  // the temperatures have moved on since the step
+  // a link on the yield plateau was left at its yield length (r - plastic_stretch = ry): no
+  // cap again, the temperatures have moved on since the step
   const double reff = linked ? r - hist[H_DPL] : r;
-  const double fc = central_force(c, reff);
+  const double f_central = central_force(c, reff);
   const V3 t = V3::load(hist + H_DTX);
   const V3 fdamp = V3::load(hist + H_FDX);
   // the damping force is central without tangential damping (ct = 0): no tangential part
@@ -126,12 +126,12 @@ static void stored_pair(const Coeffs &c, const PairState &s, const double *hist,
   const double fdn = dot(fdamp, n);
   const V3 ftan = (c.ct > 0.0 ? fdamp - fdn * n : V3{0.0, 0.0, 0.0}) + c.kt * t;
   out.has_torque = c.ct > 0.0 || c.kt > 0.0;
-  ((fdn - fc) * n + ftan).store(out.f);
+  ((fdn - f_central) * n + ftan).store(out.f);
   const double qi = contact_arm(r, s.radi, s.radj);
   const A3 tn = cross(n, ftan);
   (qi * tn).store(out.ti);
   ((r - qi) * tn).store(out.tj);
-  out.fcentral = fc;
+  out.fcentral = f_central;
   out.epot = central_energy(c, reff) + spring_energy(c, dot(t, t));
   out.active = 1;
 }
@@ -179,8 +179,8 @@ void compute_pair_general(const Coeffs &c, const PairState &s, double *hist, Pai
 
   const double r = s.r;
   bool linked = hist[H_LINK] > 0.5;
-  double dp = hist[H_DPL];
-  double gpl = hist[H_GPL];
+  double plastic_stretch = hist[H_DPL];
+  double plastic_shear = hist[H_GPL];
   V3 t = V3::load(hist + H_DTX);
   const V3 fdprev = V3::load(hist + H_FDX);
   const double espring_old = spring_energy(c, dot(t, t));
@@ -204,7 +204,7 @@ void compute_pair_general(const Coeffs &c, const PairState &s, double *hist, Pai
   // Table I: an unlinked pair links only when r <= rmin
   if (!linked && r <= c.rmin) {
     linked = true;
-    dp = gpl = 0.0;
+    plastic_stretch = plastic_shear = 0.0;
     out.event = EV_LINK;
   }
   // Table I: a linked pair breaks when r > rmax; its stored energy is released.
@@ -212,7 +212,7 @@ void compute_pair_general(const Coeffs &c, const PairState &s, double *hist, Pai
   // kick), so the energy it leaves behind is U at the midpoint of the drift
   // (second order in dt; U at the end of the drift would be first order)
   if (linked && r > c.rmax) {
-    out.ediss += central_energy(c, r - dp - 0.5 * vn * dinc) + espring_old + wprev;
+    out.ediss += central_energy(c, r - plastic_stretch - 0.5 * vn * dinc) + espring_old + wprev;
     out.event = EV_BREAK_TENSION;
     zero_history(hist);
     out.linked = 0;
@@ -246,16 +246,16 @@ void compute_pair_general(const Coeffs &c, const PairState &s, double *hist, Pai
     const double mag = std::sqrt(dot(t, t));
     if (mag > lim) {
       out.ediss += slip_spring(c, t, mag, mag_old, lim);
-      gpl += (mag - lim) * rinv;
-      if (c.gammares >= 0.0 && gpl > c.gammares) {
+      plastic_shear += (mag - lim) * rinv;
+      if (c.gammares >= 0.0 && plastic_shear > c.gammares) {
         // broken by shear: release the bond's energy less what the unlinked
         // contact keeps (the repulsive branch, if still in contact)
-        const double elinked = central_energy(c, r - dp) + spring_energy(c, lim * lim);
+        const double elinked = central_energy(c, r - plastic_stretch) + spring_energy(c, lim * lim);
         const double eunlinked = r <= c.r0 ? central_energy(c, r) : 0.0;
         out.ediss += elinked - eunlinked;
         out.event = EV_BREAK_SHEAR;
         linked = false;
-        dp = gpl = 0.0;
+        plastic_stretch = plastic_shear = 0.0;
         t = V3{0.0, 0.0, 0.0};
         if (r > c.r0) {
           out.ediss += wprev;
@@ -269,32 +269,32 @@ void compute_pair_general(const Coeffs &c, const PairState &s, double *hist, Pai
   }
 
   // central potential force, Eq. (5), with the tension yield plateau for links
-  double fc, epot;
+  double f_central, epot;
   if (linked) {
-    double reff = r - dp;
-    fc = central_force(c, reff);
-    if (fc < 0.0) {
+    double reff = r - plastic_stretch;
+    f_central = central_force(c, reff);
+    if (f_central < 0.0) {
       const double cap = yield_force(c, s.temp);
-      if (-fc > cap) {
+      if (-f_central > cap) {
         // at the 0 K yield force (no temperature dependence) the root is rs itself
         const double ry = cap == c.fys ? c.rs : tensile_root(c, cap);
         out.ediss += cap * (reff - ry);    // plastic stretch at the yield force
-        dp = r - ry;
+        plastic_stretch = r - ry;
         reff = ry;
-        fc = -cap;
+        f_central = -cap;
       }
     }
     epot = central_energy(c, reff);
   } else {
-    fc = central_force(c, r);    // r <= r0: repulsive branch only
+    f_central = central_force(c, r);    // r <= r0: repulsive branch only
     epot = central_energy(c, r);
   }
 
-  const double fdn = central_damping(c, linked, vn, fc);
+  const double fdn = central_damping(c, linked, vn, f_central);
 
   // Coulomb friction of an unlinked contact caps its spring at mu |F_n|
   if (!linked && spring) {
-    double fnormal = fc - fdn;    // repulsive normal force on the pair (>= 0 when limited)
+    double fnormal = f_central - fdn;    // repulsive normal force on the pair (>= 0 when limited)
     if (fnormal < 0.0) fnormal = 0.0;
     const double lim = c.mu * fnormal / c.kt;
     const double mag = std::sqrt(dot(t, t));
@@ -309,20 +309,20 @@ void compute_pair_general(const Coeffs &c, const PairState &s, double *hist, Pai
 
   // assemble: force on i, torques from the tangential part
   const V3 ftan = c.ct * vt + c.kt * t;
-  ((fdn - fc) * n + ftan).store(out.f);
+  ((fdn - f_central) * n + ftan).store(out.f);
   const A3 tn = cross(n, ftan);
   (qi * tn).store(out.ti);
   (qj * tn).store(out.tj);
 
-  out.fcentral = fc;
+  out.fcentral = f_central;
   out.epot = epot + spring_energy(c, dot(t, t));
   out.linked = linked ? 1 : 0;
   out.active = 1;
 
   hist[H_LINK] = linked ? 1.0 : 0.0;
   t.store(hist + H_DTX);
-  hist[H_DPL] = dp;
-  hist[H_GPL] = gpl;
+  hist[H_DPL] = plastic_stretch;
+  hist[H_GPL] = plastic_shear;
   fdamp.store(hist + H_FDX);
 }
 

@@ -825,7 +825,8 @@ void PairDM2::write_restart(FILE *fp)
       fwrite(&setflag[i][j], sizeof(int), 1, fp);
       if (setflag[i][j]) {
         for (int gb = 0; gb < 2; gb++)
-          for (int k = 0; k < NCOEFF; ++k) buf[gb * NCOEFF + k] = coeff_table[index(i, j, gb)].value(k);
+          for (int k = 0; k < NCOEFF; ++k)
+            buf[gb * NCOEFF + k] = coeff_table[index(i, j, gb)].value(k);
         fwrite(buf, sizeof(double), 2 * NCOEFF, fp);
       }
     }
