@@ -210,6 +210,33 @@ DM2_INLINE double central_damping(const Coeffs &c, bool linked, double vn, doubl
   return (!linked && c.limit_damping && f > f_central) ? f_central : f;
 }
 
+// the damping force at the contact point on i, Eqs. (6) and (14): fdn along n (from
+// central_damping) and c_t v_t
+template <bool P>
+DM2_INLINE Vec<P> damping_force(const Coeffs &c, double fdn, const Vec<P> &n, const Vec<P> &vt)
+{
+  return fdn * n + c.ct * vt;
+}
+
+// the tangential force on i: tangential damping and the spring t
+template <bool P>
+DM2_INLINE Vec<P> tangential_force(const Coeffs &c, const Vec<P> &vt, const Vec<P> &t)
+{
+  return c.ct * vt + c.kt * t;
+}
+
+// the total force on i: the central potential force (f_central > 0: repulsion, along -n), the
+// central damping fdn along n, and the tangential force
+template <bool P>
+DM2_INLINE Vec<P> pair_force(double f_central, double fdn, const Vec<P> &n, const Vec<P> &ftan)
+{
+  return (fdn - f_central) * n + ftan;
+}
+template <bool P> DM2_INLINE Vec<P> pair_force(double f_central, double fdn, const Vec<P> &n)
+{
+  return (fdn - f_central) * n;
+}
+
 // the largest damping rate of a coefficient set (mass/time), for the time-step bound
 inline double damping_rate_bound(const Coeffs &c)
 {
@@ -316,8 +343,8 @@ template <bool P> struct InlineResult {
 
 // LOOP_CENTRAL: no tangential force; linked with rmin < r <= min(rmax, rs), no plastic
 // stretch and below the yield force, or an unlinked contact with rmin < r <= r0. The
-// normal relative velocity does not depend on spin: dv . n. pair_temperature() is called
-// only for a temperature-dependent yield force.
+// normal relative velocity does not depend on spin (w x n is normal to n): dv . n.
+// pair_temperature() is called only for a temperature-dependent yield force.
 // del = x_j - x_i, r = |del|, rinv = 1/r
 template <class S, class PairTemperature>
 DM2_INLINE bool central_case(const Coeffs &c, bool linked, const Vec<S::planar> &del, double r,
@@ -332,14 +359,14 @@ DM2_INLINE bool central_case(const Coeffs &c, bool linked, const Vec<S::planar> 
   const double q = c.r0 * rinv;
   const double f_central = lj12_force(c, q);
   if (linked && !below_yield(c, f_central, pair_temperature)) return false;
-  const double vn = dot(dv, del) * rinv;
+  const V n = rinv * del;
+  const double vn = dot(dv, n);
   const double fdn = central_damping(c, linked, vn, f_central);
-  const V fdamp = (fdn * rinv) * del;
   // the stored damping force is central (ct = 0): it works on dv
   out.ediss = half_kick_work(dt, V::load(hist + S::damping_force), dv) +
-      half_kick_work(dt, fdn, vn);    // (the work of fdamp = fdn n on dv . n = vn)
-  fdamp.store(hist + S::damping_force);
-  out.f = ((fdn - f_central) * rinv) * del;
+      half_kick_work(dt, fdn, vn);    // (the work of fdn n on dv . n = vn)
+  (fdn * n).store(hist + S::damping_force);    // damping_force() without a tangential part
+  out.f = pair_force(f_central, fdn, n);
   out.rinv = rinv;
   out.epot = need_energy ? lj12_energy(c, q) : 0.0;
   return true;
@@ -372,13 +399,13 @@ DM2_INLINE bool link_case(const Coeffs &c, const Vec<S::planar> &del, double r, 
   if (!((c.gammay < 0.0 || t2 <= lim * lim) && below_yield(c, f_central, pair_temperature)))
     return false;
   const double fdn = central_damping(c, true, vn, f_central);
-  const V fdamp = fdn * n + c.ct * vt;
+  const V fdamp = damping_force(c, fdn, n, vt);
   out.ediss = previous_damping_work(c, dt, V::load(hist + S::damping_force), vs, dv) +
       half_kick_work(dt, fdamp, vs);
   t.store(hist + S::spring);
   fdamp.store(hist + S::damping_force);
-  const V ftan = c.ct * vt + c.kt * t;
-  out.f = (fdn - f_central) * n + ftan;
+  const V ftan = tangential_force(c, vt, t);
+  out.f = pair_force(f_central, fdn, n, ftan);
   out.torque_normal = cross(n, ftan);
   out.qi = qi;
   out.qj = qj;

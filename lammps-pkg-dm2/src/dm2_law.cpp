@@ -126,7 +126,7 @@ static void stored_pair(const Coeffs &c, const PairState &s, const double *hist,
   const double fdn = dot(fdamp, n);
   const V3 ftan = (c.ct > 0.0 ? fdamp - fdn * n : V3{0.0, 0.0, 0.0}) + c.kt * t;
   out.has_torque = c.ct > 0.0 || c.kt > 0.0;
-  ((fdn - f_central) * n + ftan).store(out.f);
+  pair_force(f_central, fdn, n, ftan).store(out.f);
   const double qi = contact_arm(r, s.radi, s.radj);
   const A3 tn = cross(n, ftan);
   (qi * tn).store(out.ti);
@@ -303,13 +303,13 @@ void compute_pair_general(const Coeffs &c, const PairState &s, double *hist, Pai
 
   // damping at the contact point, Eqs. (6) and (14): the force applied (limited or not) is
   // the one tallied and stored; at the start of a run with weight 1/2 (see wprev)
-  V3 fdamp = fdn * n + c.ct * vt;
+  V3 fdamp = damping_force(c, fdn, n, vt);
   if (s.setup) fdamp = 0.5 * fdamp;
   out.ediss += wprev + half_kick_work(s.dt, fdamp, vs);
 
   // assemble: force on i, torques from the tangential part
-  const V3 ftan = c.ct * vt + c.kt * t;
-  ((fdn - f_central) * n + ftan).store(out.f);
+  const V3 ftan = tangential_force(c, vt, t);
+  pair_force(f_central, fdn, n, ftan).store(out.f);
   const A3 tn = cross(n, ftan);
   (qi * tn).store(out.ti);
   (qj * tn).store(out.tj);
