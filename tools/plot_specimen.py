@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+from dm2tools.copper import COPPER
+
 
 def read_data(path):
     """(box, atoms) of a write_data file: box = dict(xlo, xhi, ylo, yhi, zlo, zhi); atoms = dict
@@ -183,7 +185,7 @@ def read_gb_pairs(path):
     return out
 
 
-def boundary_summary(pairs, r0=1.0e-6, bin_width=0.01e-6):
+def boundary_summary(pairs, r0=COPPER.d, bin_width=0.01e-6):
     """Counts by state and the histogram of the open gaps r - r0 (bins of bin_width up to the
     largest gap): dict with n_pairs, n_<state>, gap_edges (m), gap_counts."""
     gaps = pairs["dist"][pairs["open"] == 1] - r0
