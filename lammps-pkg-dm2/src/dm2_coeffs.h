@@ -51,7 +51,12 @@ enum CoeffFlag {
   X(rs, "rs", -1.0, GB | IN_BOTH)                                                            \
   X(tmelt, "tmelt", 0.0, IN_BOTH)                                                            \
   /* central damping coefficient added to cn while the pair closes (mass/time) */            \
-  X(cn_close, "cn/close", 0.0, IN_BOTH)
+  X(cn_close, "cn/close", 0.0, 0)
+
+// K_<member>: the index of a coefficient in DM2_COEFFICIENTS
+#define DM2_COEFF_INDEX(member, keyword, defval, flags) K_##member,
+enum CoeffIndex { DM2_COEFFICIENTS(DM2_COEFF_INDEX) };
+#undef DM2_COEFF_INDEX
 
 struct CoeffSpec {
   const char *keyword;
@@ -63,6 +68,13 @@ struct CoeffSpec {
 constexpr CoeffSpec COEFF_SPECS[] = {DM2_COEFFICIENTS(DM2_COEFF_SPEC)};
 #undef DM2_COEFF_SPEC
 constexpr int NCOEFF = sizeof(COEFF_SPECS) / sizeof(COEFF_SPECS[0]);
+// whether the code of inline case `in_case` (IN_CENTRAL or IN_LINK; 0: the general law) needs
+// coefficient k: a case runs only for sets with every coefficient it does not handle at its
+// default, so a kernel may leave such a coefficient out of the case (if constexpr)
+constexpr bool case_uses(int in_case, int k)
+{
+  return in_case == 0 || (COEFF_SPECS[k].flags & in_case) != 0;
+}
 // restart files written before the coefficient count was stored hold the first 14
 constexpr int NCOEFF_LEGACY = 14;
 

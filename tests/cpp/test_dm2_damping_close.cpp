@@ -1,9 +1,10 @@
 // The central damping law with cn/close (Coeffs::cn_close): c_n = cn + cn/close while the pair
 // closes (v_n < 0), cn while it opens. Hand values as in test_dm2_contact_damping.cpp
 // (alpha = 2, m = 1, n = 2, r0 = 1.5; fc(0.95 r0) = 3200/20577, fc(1.02 r0) = -20000/397953),
-// cn = 0.7, cn/close = 0.5. Both routes of the law are checked: compute_pair (the inline central
-// case of the pair loop) and compute_pair_general; and the inline link case of the full model
-// (link_case) against the general law on random elastic links.
+// cn = 0.7, cn/close = 0.5. The inline cases of the pair loop do not handle cn/close (its flags in
+// DM2_COEFFICIENTS): a set with cn/close > 0 takes the general law, and the inline cases leave
+// the term out. Checked: both routes of the law (compute_pair, compute_pair_general), the loop
+// case chosen, and the inline link case against the general law on random elastic links.
 
 #include "dm2_law.h"
 #include "dm2_test_pair.h"
@@ -65,12 +66,17 @@ void expect_normal_force(const Coeffs &c, const PairState &s, double link, doubl
 
 }    // namespace
 
-TEST(Dm2DampingClose, InlineCasesStillApply)
+TEST(Dm2DampingClose, SetsWithCnCloseTakeTheGeneralLaw)
 {
-  // cn/close is declared IN_BOTH: it keeps the paper's sets on the inline central case and
-  // full-model sets on the link case
-  EXPECT_EQ(coeffs(CN, CNC).loop_case, LOOP_CENTRAL);
-  EXPECT_EQ(coeffs(CN, CNC, 5.0, 0.3).loop_case, LOOP_LINK);
+  // cn/close is handled by no inline case: a set that uses it goes through the general law,
+  // one that leaves it at 0 keeps its inline case
+  EXPECT_FALSE(case_uses(IN_CENTRAL, K_cn_close));
+  EXPECT_FALSE(case_uses(IN_LINK, K_cn_close));
+  EXPECT_TRUE(case_uses(0, K_cn_close));
+  EXPECT_EQ(coeffs(CN, CNC).loop_case, LOOP_GENERAL);
+  EXPECT_EQ(coeffs(CN, CNC, 5.0, 0.3).loop_case, LOOP_GENERAL);
+  EXPECT_EQ(coeffs(CN, 0.0).loop_case, LOOP_CENTRAL);
+  EXPECT_EQ(coeffs(CN, 0.0, 5.0, 0.3).loop_case, LOOP_LINK);
   EXPECT_DOUBLE_EQ(damping_rate_bound(coeffs(CN, CNC)), CN + CNC);
   EXPECT_DOUBLE_EQ(damping_rate_bound(coeffs(CN, 0.0, 5.0, 2.0)), 2.0);
 }
@@ -101,10 +107,11 @@ TEST(Dm2DampingClose, ClosingAndOpeningLinks)
 
 TEST(Dm2DampingClose, LinkCaseEqualsTheGeneralLaw)
 {
-  // random elastic links of the full model (shear spring, tangential damping, cn/close): the
-  // inline link case of the pair loop gives the general law's force, torques, dissipation and
-  // history; 1e-12 relative: the same kernels in another order of a few operations
-  Coeffs c = coeffs(CN, CNC, 40.0, 0.3);
+  // random elastic links of the full model (shear spring, tangential damping; cn/close 0, as
+  // the link case runs only then): the inline link case of the pair loop gives the general
+  // law's force, torques, dissipation and history; 1e-12 relative: the same kernels in
+  // another order of a few operations
+  Coeffs c = coeffs(CN, 0.0, 40.0, 0.3);
   c.gammay = 0.05;
   ASSERT_EQ(c.setup(), nullptr);
   std::mt19937 gen(2468);
