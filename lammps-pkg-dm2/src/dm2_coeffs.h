@@ -24,34 +24,35 @@ enum CoeffFlag {
   // handle goes through the general law
   IN_CENTRAL = 4,    // the central case (no tangential force: linked pairs and contacts)
   IN_LINK = 8,       // the link case of the full model (elastic links with a shear spring)
-  IN_BOTH = IN_CENTRAL | IN_LINK
+  IN_BOTH = IN_CENTRAL | IN_LINK,
+  NONNEG = 16        // must be >= 0 (Coeffs::setup; pair_coeff refuses negative keywords too)
 };
 
 // X(member, keyword, default, flags): the order is that of the positional arguments and of
 // the restart files (new coefficients go at the end)
-#define DM2_COEFFICIENTS(X)                                                                  \
-  /* central potential, Eq. (5): energy (per unit depth in 2D), powers, distances */         \
-  X(alpha, "alpha", 0.0, POSITIONAL | GB | IN_BOTH)                                          \
-  X(m, "m", 1.0, POSITIONAL)                                                                 \
-  X(n, "n", 2.0, POSITIONAL)                                                                 \
-  X(r0, "r0", 0.0, POSITIONAL | IN_BOTH)                                                     \
-  X(rmin, "rmin", 0.0, POSITIONAL | IN_BOTH)                                                 \
-  X(rmax, "rmax", 0.0, POSITIONAL | GB | IN_BOTH)                                            \
-  /* central damping at the contact point, Eq. (6) (mass/time) */                            \
-  X(cn, "cn", 0.0, POSITIONAL | IN_BOTH)                                                     \
-  /* tangential damping (mass/time) and tangential stiffness (force/distance) */             \
-  X(ct, "ct", 0.0, IN_LINK)                                                                  \
-  X(kt, "kt", 0.0, GB | IN_LINK)                                                             \
-  /* shear yield strain and plastic shear strain at break (< 0: none); no effect w/o kt */   \
-  X(gammay, "gammay", -1.0, GB | IN_BOTH)                                                    \
-  X(gammares, "gammares", -1.0, GB | IN_BOTH)                                                \
-  /* Coulomb friction of unlinked contacts (which the link case leaves to the general law) */ \
-  X(mu, "mu", 0.0, IN_LINK)                                                                  \
-  /* start of the tension plateau (< 0: rmax) and the temperature where it vanishes */       \
-  X(rs, "rs", -1.0, GB | IN_BOTH)                                                            \
-  X(tmelt, "tmelt", 0.0, IN_BOTH)                                                            \
-  /* central damping coefficient added to cn while the pair closes (mass/time) */            \
-  X(cn_close, "cn/close", 0.0, 0)
+#define DM2_COEFFICIENTS(X)                                                                       \
+  /* central potential, Eq. (5): energy (per unit depth in 2D), powers, distances */              \
+  X(alpha, "alpha", 0.0, POSITIONAL | GB | IN_BOTH)                                               \
+  X(m, "m", 1.0, POSITIONAL)                                                                      \
+  X(n, "n", 2.0, POSITIONAL)                                                                      \
+  X(r0, "r0", 0.0, POSITIONAL | IN_BOTH)                                                          \
+  X(rmin, "rmin", 0.0, POSITIONAL | IN_BOTH)                                                      \
+  X(rmax, "rmax", 0.0, POSITIONAL | GB | IN_BOTH)                                                 \
+  /* central damping at the contact point, Eq. (6) (mass/time) */                                 \
+  X(cn, "cn", 0.0, POSITIONAL | IN_BOTH | NONNEG)                                                 \
+  /* tangential damping (mass/time) and tangential stiffness (force/distance) */                  \
+  X(ct, "ct", 0.0, IN_LINK | NONNEG)                                                              \
+  X(kt, "kt", 0.0, GB | IN_LINK | NONNEG)                                                         \
+  /* shear yield strain and plastic shear strain at break (< 0: none); no effect w/o kt */        \
+  X(gammay, "gammay", -1.0, GB | IN_BOTH)                                                         \
+  X(gammares, "gammares", -1.0, GB | IN_BOTH)                                                     \
+  /* Coulomb friction of unlinked contacts (which the link case leaves to the general law) */     \
+  X(mu, "mu", 0.0, IN_LINK | NONNEG)                                                              \
+  /* start of the tension plateau (< 0: rmax) and the temperature where it vanishes */            \
+  X(rs, "rs", -1.0, GB | IN_BOTH)                                                                 \
+  X(tmelt, "tmelt", 0.0, IN_BOTH | NONNEG)                                                        \
+  /* central damping coefficient added to cn while the pair closes (mass/time) */                 \
+  X(cn_close, "cn/close", 0.0, NONNEG)
 
 // K_<member>: the index of a coefficient in DM2_COEFFICIENTS
 #define DM2_COEFF_INDEX(member, keyword, defval, flags) K_##member,

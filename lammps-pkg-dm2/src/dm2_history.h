@@ -7,9 +7,8 @@
 
 namespace DM2 {
 
-// per-pair history slots (kept by LAMMPS' fix NEIGH_HISTORY)
-// the fix negates every value when it stores the partner's copy, so scalar
-// slots are read through fabs() and only the vector slots carry a sign
+// per-pair history slots (kept by LAMMPS' fix NEIGH_HISTORY); the partner's copy has the
+// vector slots negated and the scalar slots as they are (PairDM2::transfer_history)
 enum HistorySlot {
   H_LINK = 0,    // 1 = linked, 0 = not linked
   H_DTX = 1,     // elastic tangential displacement of j relative to i

@@ -139,27 +139,27 @@ template <bool P> DM2_INLINE Axial<P> cross(const Vec<P> &a, const Vec<P> &b)
 // U(r0) = -alpha; force positive = repulsive
 
 // m = 1, n = 2 (the paper's powers), in q = r0 / r
-DM2_INLINE double lj12_force(const Coeffs &c, double q)
+DM2_INLINE double force_m1n2(const Coeffs &c, double q)
 {
   return c.fpre * q * q * (q - 1.0);
 }
-DM2_INLINE double lj12_energy(const Coeffs &c, double q)
+DM2_INLINE double energy_m1n2(const Coeffs &c, double q)
 {
   return c.alpha * (1.0 - q) * (1.0 - q);
 }
 
-// (q as the inline cases make it, from 1/r: the same q, the same force)
+// (q from 1/r, as compute_pair's inline case makes it: the same q, the same force)
 inline double central_force(const Coeffs &c, double r)
 {
   const double q = c.r0 * (1.0 / r);
-  if (c.m1n2) return lj12_force(c, q);
+  if (c.m1n2) return force_m1n2(c, q);
   return c.fpre * (std::pow(q, c.n + 1.0) - std::pow(q, c.m + 1.0));
 }
 
 inline double central_energy(const Coeffs &c, double r)
 {
   const double q = c.r0 * (1.0 / r);
-  if (c.m1n2) return lj12_energy(c, q);
+  if (c.m1n2) return energy_m1n2(c, q);
   return c.epre * (c.m * std::pow(q, c.n) - c.n * std::pow(q, c.m)) + c.alpha;
 }
 
@@ -311,6 +311,27 @@ DM2_INLINE double spring_energy(const Coeffs &c, double t2)
 }
 
 /* ---------------------------------------------------------------------- */
+// the time-step bounds (pair dm2 prints and checks them at every run)
+
+// neighbours of an element in a close-packed lattice: the z of the Gershgorin bound
+inline double lattice_neighbours(int dimension)
+{
+  return dimension == 2 ? 6.0 : 12.0;
+}
+// the stiffness that sets the elastic bound of a set: U''(r) (at r0: kn), or the rotation of
+// the tangential spring, 2.5 kt
+inline double stiffness_bound(const Coeffs &c, double u2)
+{
+  return u2 > 2.5 * c.kt ? u2 : 2.5 * c.kt;
+}
+// Gershgorin: the largest frequency of a lattice of z neighbours of mass m and stiffness k is at
+// most sqrt(2 z k / m); velocity Verlet is stable below 2 / that
+inline double elastic_dt_bound(double k, double m, double z)
+{
+  return 2.0 / std::sqrt(2.0 * z * k / m);
+}
+
+/* ---------------------------------------------------------------------- */
 // heat conduction, Eq. (13)
 
 // the section of a pair of elements of diameter sum d: d x unit depth (2D), pi d^2 / 4 (3D)
@@ -324,6 +345,17 @@ DM2_INLINE double conducted_heat(double lambda_dt, double ti, double tj, double 
 {
   return lambda_dt * (tj - ti) * rinv * area;
 }
+// the conductance lambda A / r of a pair (what conducted_heat multiplies by dt (T_j - T_i))
+inline double conductance(double lambda, double area, double r)
+{
+  return lambda * area / r;
+}
+
+// the temperature of a pair, for its tension yield force: the mean of its elements'
+DM2_INLINE double pair_temperature(double ti, double tj)
+{
+  return 0.5 * (ti + tj);
+}
 
 /* ---------------------------------------------------------------------- */
 // the inline cases of the pair loop: a pair that stays inside its state in a step, with
@@ -334,15 +366,15 @@ DM2_INLINE double conducted_heat(double lambda_dt, double ti, double tj, double 
 // rs), else tested (compression or tension is as likely: without a branch); the temperature
 // of the pair is asked for only then
 template <class PairTemperature>
-DM2_INLINE bool below_yield(const Coeffs &c, double f_central, PairTemperature pair_temperature)
+DM2_INLINE bool below_yield(const Coeffs &c, double f_central, PairTemperature temperature_of_pair)
 {
   return c.tmelt <= 0.0 ||
-      ((f_central >= 0.0) | (-f_central <= yield_force(c, pair_temperature())));
+      ((f_central >= 0.0) | (-f_central <= yield_force(c, temperature_of_pair())));
 }
 
 template <bool P> struct InlineResult {
   Vec<P> f;                  // force on i (j gets -f)
-  Axial<P> torque_normal;    // n x (tangential force): torque on i q_i of it, on j q_j
+  Axial<P> n_cross_ftan;    // n x (tangential force): the torque on i is q_i times it, on j q_j
   double qi, qj;             // the contact arms
   double rinv;               // 1 / r
   double epot;               // potential energy (0 unless asked for)
@@ -352,12 +384,12 @@ template <bool P> struct InlineResult {
 // LOOP_CENTRAL: no tangential force; linked with rmin < r <= min(rmax, rs), no plastic
 // stretch and below the yield force, or an unlinked contact with rmin < r <= r0. The
 // normal relative velocity does not depend on spin (w x n is normal to n): dv . n.
-// pair_temperature() is called only for a temperature-dependent yield force.
+// temperature_of_pair() is called only for a temperature-dependent yield force.
 // del = x_j - x_i, r = |del|, rinv = 1/r
 template <class S, class PairTemperature>
 DM2_INLINE bool central_case(const Coeffs &c, bool linked, const Vec<S::planar> &del, double r,
                              double rinv, const Vec<S::planar> &dv, double dt, bool need_energy,
-                             PairTemperature pair_temperature, double *hist,
+                             PairTemperature temperature_of_pair, double *hist,
                              InlineResult<S::planar> &out)
 {
   using V = Vec<S::planar>;
@@ -365,8 +397,8 @@ DM2_INLINE bool central_case(const Coeffs &c, bool linked, const Vec<S::planar> 
   const double rhi = linked ? c.rfast : c.r0;
   if (!((r > c.rmin_inline) & (r <= rhi) & (hist[S::plastic_stretch] == 0.0))) return false;
   const double q = c.r0 * rinv;
-  const double f_central = lj12_force(c, q);
-  if (linked && !below_yield(c, f_central, pair_temperature)) return false;
+  const double f_central = force_m1n2(c, q);
+  if (linked && !below_yield(c, f_central, temperature_of_pair)) return false;
   // (n = del / r is not formed: dv . del runs beside the root and the division of 1/r, and
   // the forces along n are made from del; the pair loop is faster by 10 % so)
   const double vn = dot(dv, del) * rinv;
@@ -377,7 +409,7 @@ DM2_INLINE bool central_case(const Coeffs &c, bool linked, const Vec<S::planar> 
   ((fdn * rinv) * del).store(hist + S::damping_force);    // damping_force(): no ct part
   out.f = pair_force(f_central * rinv, fdn * rinv, del);
   out.rinv = rinv;
-  out.epot = need_energy ? lj12_energy(c, q) : 0.0;
+  out.epot = need_energy ? energy_m1n2(c, q) : 0.0;
   return true;
 }
 
@@ -389,9 +421,10 @@ template <class S, class PairTemperature>
 DM2_INLINE bool link_case(const Coeffs &c, const Vec<S::planar> &del, double r, double rinv,
                           const Vec<S::planar> &dv, const Axial<S::planar> &wi,
                           const Axial<S::planar> &wj, double radi, double radj, double dt,
-                          bool need_energy, PairTemperature pair_temperature, double *hist,
+                          bool need_energy, PairTemperature temperature_of_pair, double *hist,
                           InlineResult<S::planar> &out)
 {
+  static_assert(!S::central, "the link case needs a layout with the tangential spring");
   using V = Vec<S::planar>;
   if (!((r > c.rmin_inline) & (r <= c.rfast) & (hist[S::plastic_stretch] == 0.0))) return false;
   const V n = rinv * del;
@@ -403,9 +436,9 @@ DM2_INLINE bool link_case(const Coeffs &c, const Vec<S::planar> &del, double r, 
   const V t = rotate_spring(V::load(hist + S::spring), n) + dt * vt;
   const double lim = c.gammay * r;
   const double q = c.r0 * rinv;
-  const double f_central = lj12_force(c, q);
+  const double f_central = force_m1n2(c, q);
   const double t2 = dot(t, t);
-  if (!((c.gammay < 0.0 || t2 <= lim * lim) && below_yield(c, f_central, pair_temperature)))
+  if (!((c.gammay < 0.0 || t2 <= lim * lim) && below_yield(c, f_central, temperature_of_pair)))
     return false;
   const double fdn = central_damping<IN_LINK>(c, true, vn, f_central);
   const V fdamp = damping_force(c, fdn, n, vt);
@@ -415,11 +448,11 @@ DM2_INLINE bool link_case(const Coeffs &c, const Vec<S::planar> &del, double r, 
   fdamp.store(hist + S::damping_force);
   const V ftan = tangential_force(c, vt, t);
   out.f = pair_force(f_central, fdn, n, ftan);
-  out.torque_normal = cross(n, ftan);
+  out.n_cross_ftan = cross(n, ftan);
   out.qi = qi;
   out.qj = qj;
   out.rinv = rinv;
-  out.epot = need_energy ? lj12_energy(c, q) + spring_energy(c, t2) : 0.0;
+  out.epot = need_energy ? energy_m1n2(c, q) + spring_energy(c, t2) : 0.0;
   return true;
 }
 

@@ -7,6 +7,7 @@
 #include "dm2_law.h"
 
 #include <cmath>
+#include <string>
 
 namespace DM2 {
 
@@ -20,7 +21,8 @@ namespace {
   }
 
   // the inline case of the pair loop a coefficient set can use: every coefficient off its
-  // default must be one the case handles at any value (dm2_coeffs.h)
+  // default must be one the case handles at any value (dm2_coeffs.h). Called at the end of
+  // setup(), where an rs not given (-1) has become rmax: rs is compared as resolved
   int choose_loop_case(const Coeffs &c)
   {
     if (!(c.alpha > 0.0)) return LOOP_GENERAL;
@@ -44,13 +46,14 @@ const char *Coeffs::setup()
   if (!(r0 > 0.0)) return "r0 must be > 0";
   if (!(rmin > 0.0) || rmin > r0) return "rmin must satisfy 0 < rmin <= r0";
   if (rmax < r0) return "rmax must be >= r0";
-  if (cn < 0.0) return "cn must be >= 0";
-  if (ct < 0.0) return "ct must be >= 0";
-  if (kt < 0.0) return "kt must be >= 0";
-  if (mu < 0.0) return "mu must be >= 0";
+  static std::string message;    // (setup runs on the thread that parses the input)
+  for (int k = 0; k < NCOEFF; ++k)
+    if ((COEFF_SPECS[k].flags & NONNEG) && value(k) < 0.0) {
+      message = std::string(COEFF_SPECS[k].keyword) + " must be >= 0";
+      return message.c_str();
+    }
   if (mu > 0.0 && kt <= 0.0) return "mu > 0 needs a friction spring kt > 0";
   if (gammares >= 0.0 && gammay < 0.0) return "gammares needs a yield strain gammay";
-  if (tmelt < 0.0) return "tmelt must be >= 0";
 
   fpre = alpha * m * n / (r0 * (n - m));
   epre = alpha / (n - m);
@@ -152,7 +155,7 @@ void compute_pair(const Coeffs &c, const PairState &s, double *hist, PairResult 
                                    [&] { return s.temp; }, hist, res)) {
       res.f.store(out.f);
       for (int k = 0; k < 3; ++k) out.ti[k] = out.tj[k] = 0.0;
-      out.fcentral = lj12_force(c, c.r0 * res.rinv);
+      out.fcentral = force_m1n2(c, c.r0 * res.rinv);
       out.epot = res.epot;
       out.ediss = res.ediss;
       out.event = EV_NONE;

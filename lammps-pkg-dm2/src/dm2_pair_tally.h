@@ -71,10 +71,6 @@ class DM2PairTally : protected Pointers {
   void unpack_reverse(int n, const int *list, const double *buf);
   double memory_usage() const;
 
- private:
-  int nmax;    // length of the per-element arrays
- public:
-
   // what the pairs of element i add to it, summed over its pairs before it is added
   struct ElementSums {
     double dissipated = 0.0, links = 0.0, heat = 0.0;
@@ -119,6 +115,8 @@ class DM2PairTally : protected Pointers {
       if (j_owned) heat[j] -= dq;
     }
   }
+  int nmax;    // length of the per-element arrays
+
   // Eq. (1) of pair i-j with del = x_j - x_i and the force fij on i
   void add_stress(int i, int j, bool j_owned, const double *del, const double *fij);
   // a link of i and j broke (kind: DM2::Event); listed once, by the rank that owns the pair

@@ -181,9 +181,8 @@ void FixDM2Heat::init()
           }
     if (dmax > 0.0 && mmin < 1.0e300 && rmin < 1.0e300) {
       const int dim3 = domain->dimension == 3;
-      const double z = dim3 ? 12.0 : 6.0;
-      const double area = DM2::section_area(dmax, dim3);
-      const double gmax = lambda * area / rmin;
+      const double z = DM2::lattice_neighbours(domain->dimension);
+      const double gmax = DM2::conductance(lambda, DM2::section_area(dmax, dim3), rmin);
       const double dtmax = cv * mmin / (z * gmax);
       if (comm->me == 0)
         utils::logmesg(lmp, "Fix dm2/heat: conduction stable for dt < {:.4g} (dt = {:.4g})\n",

@@ -335,7 +335,7 @@ void PairDM2::eval(LoopSums &sums)
       const int gb = (mol && mol_i != mol[j]) ? 1 : 0;
       const Coeffs &c = coeff_row[2 * jtype + gb];
       const bool linked = hist[S::link] > 0.5;
-      auto pair_temperature = [&] { return 0.5 * (temperature[i] + temperature[j]); };
+      auto temperature_ij = [&] { return pair_temperature(temperature[i], temperature[j]); };
       InlineResult<Planar> res;
       bool done = false;
       if (S::central ? c.loop_case == LOOP_CENTRAL : (c.loop_case == LOOP_LINK && linked)) {
@@ -345,10 +345,10 @@ void PairDM2::eval(LoopSums &sums)
         const double rinv = r * (1.0 / rsq);
         if constexpr (S::central)
           done = central_case<S>(c, linked, del, r, rinv, V::load(v[j]) - vi, dt, need_energy,
-                                 pair_temperature, hist, res);
+                                 temperature_ij, hist, res);
         else
           done = link_case<S>(c, del, r, rinv, V::load(v[j]) - vi, wi, A::load(omega[j]),
-                              radius[i], radius[j], dt, need_energy, pair_temperature, hist, res);
+                              radius[i], radius[j], dt, need_energy, temperature_ij, hist, res);
       }
       if (done) {
         if (!touch[jj]) touch[jj] = 1;
@@ -356,8 +356,8 @@ void PairDM2::eval(LoopSums &sums)
         fi += res.f;
         if (j_owned) res.f.subtract_from(f[j]);
         if constexpr (!S::central) {
-          ti += res.qi * res.torque_normal;
-          if (j_owned) (res.qj * res.torque_normal).add_to(torque[j]);
+          ti += res.qi * res.n_cross_ftan;
+          if (j_owned) (res.qj * res.n_cross_ftan).add_to(torque[j]);
         }
         tally_pair<EVFLAG, NEWTON_PAIR, TALLY>(si, loop, i, j, j_owned, linked, res.ediss,
                                                res.rinv, res.epot, del, res.f);
@@ -461,7 +461,8 @@ void PairDM2::pair_state(int i, int j, double rsq, const double *del, PairState 
   s.r = sqrt(rsq);
   s.radi = atom->radius[i];
   s.radj = atom->radius[j];
-  s.temp = atom->temperature_flag ? 0.5 * (atom->temperature[i] + atom->temperature[j]) : 0.0;
+  s.temp = atom->temperature_flag ? pair_temperature(atom->temperature[i], atom->temperature[j])
+                                  : 0.0;
   s.dt = update->dt;
 }
 
@@ -480,7 +481,8 @@ int PairDM2::pair_general(const PairRef &p, const Coeffs &c, double *hist, int &
   s.setup = setup_mode();
   s.need_energy = eflag_either;
   const int set = (int) (&c - coeff_table.data());
-  if (c.r0 > qwarn_table[set] * s.r) note_compression(c.r0 / s.r, set);
+  if (set < (int) qwarn_table.size() && c.r0 > qwarn_table[set] * s.r)
+    note_compression(c.r0 / s.r, set);
 
   PairResult out;
   if (nhist == NHIST) {
@@ -674,22 +676,20 @@ void PairDM2::coeff(int narg, char **arg)
     once.check(FLERR, lmp, "Pair_coeff dm2", key);
     iarg += 2;
   }
-  const int RS = coefficient_of("rs"), RMAX = coefficient_of("rmax");
   // a plateau that begins beyond the distance at which the link breaks is never reached
   if (c.rs >= 0.0 && c.rs > c.rmax)
     error->all(FLERR, "Pair_coeff dm2 {} {}: rs {} exceeds rmax {}: rs must satisfy r0 < rs <= "
                       "rmax", arg[0], arg[1], c.rs, c.rmax);
-  const double gb_rmax = gb_given[RMAX] ? gb_value[RMAX] : c.rmax;
-  if (gb_given[RS] && gb_value[RS] > gb_rmax)
+  const double gb_rmax = gb_given[K_rmax] ? gb_value[K_rmax] : c.rmax;
+  if (gb_given[K_rs] && gb_value[K_rs] > gb_rmax)
     error->all(FLERR, "Pair_coeff dm2 {} {}: gb/rs {} exceeds the grain-boundary rmax {}: gb/rs "
-                      "must satisfy r0 < gb/rs <= gb/rmax", arg[0], arg[1], gb_value[RS],
+                      "must satisfy r0 < gb/rs <= gb/rmax", arg[0], arg[1], gb_value[K_rs],
                gb_rmax);
 
+  // (an rs not given is -1 until setup(): the grain-boundary rs then follows gb/rmax)
   Coeffs g = c;
   for (int k = 0; k < NCOEFF; ++k)
     if (gb_given[k]) g.value(k) = gb_value[k];
-  // rs follows rmax unless given
-  if (gb_given[RMAX] && !gb_given[RS] && c.rs < 0.0) g.rs = -1.0;
 
   c.limit_damping = g.limit_damping = !damp_full;
   const char *msg = c.setup();
@@ -913,6 +913,10 @@ void PairDM2::read_restart_settings(FILE *fp)
     if (restart_ncoeff < 1 || restart_ncoeff > 1000)
       error->all(FLERR, "Pair style dm2: the restart file holds {} coefficients per set: not a "
                         "pair dm2 restart section", restart_ncoeff);
+    if (restart_ncoeff > NCOEFF && comm->me == 0)
+      error->warning(FLERR, "Pair style dm2: the restart file holds {} coefficients per set, "
+                            "this version knows {}: the others (written by a later version) "
+                            "are ignored", restart_ncoeff, NCOEFF);
   }
   gb_used = flags & 1;
   const int damping = (flags >> 1) & 3;    // 0: written before contact/damping existed

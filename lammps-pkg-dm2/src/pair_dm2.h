@@ -45,7 +45,7 @@ class PairDM2 : public Pair {
 
   // what the pairs tally per element besides forces, for fix dm2/heat and the computes
   DM2PairTally *tally;
-  enum { PERATOM_DISS = 1, PERATOM_LINKS = 2 };    // DM2PairTally::DISSIPATION, LINKS
+  enum { PERATOM_DISS = DM2PairTally::DISSIPATION, PERATOM_LINKS = DM2PairTally::LINKS };
   void request_peratom(int flag);
   void request_stress(int flag);
   void request_conduction(double lambda, int groupbit);

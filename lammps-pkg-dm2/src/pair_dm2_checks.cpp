@@ -50,24 +50,23 @@ void PairDM2::check_timestep()
   comp_step = -1;
   comp_warned = comp_active = 0;
   dt_mmin = mmin;
-  if (mmin >= BIG || mmin <= 0.0) return;
-
   // the sets of type pairs i > j are those of j, i (as init_one makes them after this)
   for (int i = 1; i <= atom->ntypes; i++)
     for (int j = i + 1; j <= atom->ntypes; j++)
       if (setflag[i][j])
         for (int gb = 0; gb < 2; gb++) coeff_table[index(j, i, gb)] = coeff_table[index(i, j, gb)];
   for (auto &c : coeff_table) c.rmin_inline = c.rmin;
+  if (mmin >= BIG || mmin <= 0.0) return;
 
   double kmax = 0.0, cmax = 0.0;
   for (const auto &c : coeff_table) {
     if (c.alpha <= 0.0) continue;
-    kmax = MAX(kmax, MAX(c.kn, 2.5 * c.kt));
+    kmax = MAX(kmax, stiffness_bound(c, c.kn));
     cmax = MAX(cmax, damping_rate_bound(c));
   }
   if (kmax <= 0.0) return;
-  const double z = (domain->dimension == 2) ? 6.0 : 12.0;
-  const double dt_elastic = 2.0 / sqrt(2.0 * z * kmax / mmin);
+  const double z = lattice_neighbours(domain->dimension);
+  const double dt_elastic = elastic_dt_bound(kmax, mmin, z);
   const double dt_damp = cmax > 0.0 ? mmin / (z * cmax) : BIG;
   const double dt_crit = MIN(dt_elastic, dt_damp);
   if (comm->me == 0)
@@ -81,15 +80,16 @@ void PairDM2::check_timestep()
                    update->dt, SAFE_DT_FRACTION, dt_crit);
 
   // a compressed pair is stiffer: U''(r) grows as r falls below r0. The time step exceeds
-  // the safe fraction of the elastic bound 2/sqrt(2 z U''(r)/M) where U''(r) > kcrit; the
+  // the safe fraction of the elastic bound (elastic_dt_bound) where U''(r) > kcrit; the
   // distance r_crit where U''(r_crit) = kcrit is found once per coefficient set, and the
   // loops note pairs closer than it (r0/r > r0/r_crit = qwarn)
+  // (kcrit: elastic_dt_bound(kcrit, mmin, z) = dt / SAFE_DT_FRACTION)
   const double kcrit = mmin * (2.0 * SAFE_DT_FRACTION / update->dt) *
       (2.0 * SAFE_DT_FRACTION / update->dt) / (2.0 * z);
   for (size_t k = 0; k < coeff_table.size(); ++k) {
     const Coeffs &c = coeff_table[k];
     // a set already stiff enough at r0 for a warning above (or none) is not checked again
-    if (c.alpha <= 0.0 || MAX(c.kn, 2.5 * c.kt) >= kcrit) continue;
+    if (c.alpha <= 0.0 || stiffness_bound(c, c.kn) >= kcrit) continue;
     // U''(x r0) decreases in x: bisection for U''(x r0) = kcrit
     double lo = 0.0, hi = 1.0;
     for (int it = 0; it < 200 && hi - lo > 1.0e-12; ++it) {
@@ -140,10 +140,9 @@ void PairDM2::check_compression()
   if (comm->me != 0) return;
   const Coeffs &c = coeff_table[(int) info[1]];
   const double r = c.r0 / info[0];
-  const double z = (domain->dimension == 2) ? 6.0 : 12.0;
-  const double kloc = MAX(stiffness(c, r), 2.5 * c.kt);
-  const double bound = 2.0 / sqrt(2.0 * z * kloc / dt_mmin);
-  const double bound0 = 2.0 / sqrt(2.0 * z * MAX(c.kn, 2.5 * c.kt) / dt_mmin);
+  const double z = lattice_neighbours(domain->dimension);
+  const double bound = elastic_dt_bound(stiffness_bound(c, stiffness(c, r)), dt_mmin, z);
+  const double bound0 = elastic_dt_bound(stiffness_bound(c, c.kn), dt_mmin, z);
   error->warning(FLERR,
                  "Pair dm2: at step {} a pair was compressed to r/r0 = {:.4g} (below r_crit/r0 "
                  "= {:.4g}), where the time step {:.4g} exceeds {} of the stable bound {:.4g} "

@@ -149,8 +149,8 @@ TEST(Dm2DampingClose, LinkCaseEqualsTheGeneralLaw)
     EXPECT_NEAR(in.f.x, g.f[0], 1e-12 * fscale);
     EXPECT_NEAR(in.f.y, g.f[1], 1e-12 * fscale);
     EXPECT_NEAR(in.f.z, g.f[2], 1e-12 * fscale);
-    const V3 ti = in.qi * V3{in.torque_normal.x, in.torque_normal.y, in.torque_normal.z};
-    const V3 tj = in.qj * V3{in.torque_normal.x, in.torque_normal.y, in.torque_normal.z};
+    const V3 ti = in.qi * V3{in.n_cross_ftan.x, in.n_cross_ftan.y, in.n_cross_ftan.z};
+    const V3 tj = in.qj * V3{in.n_cross_ftan.x, in.n_cross_ftan.y, in.n_cross_ftan.z};
     for (int k = 0; k < 3; ++k) {
       EXPECT_NEAR(ti[k], g.ti[k], 1e-12 * fscale * s.r);
       EXPECT_NEAR(tj[k], g.tj[k], 1e-12 * fscale * s.r);

@@ -40,6 +40,9 @@ TEST(Dm2FastPath, SameResultsAsTheGeneralLaw)
       ASSERT_EQ(c.setup(), nullptr);
     }
     ASSERT_TRUE(c.central_only);
+    // m = 1, n = 2 takes the inline central case (compute_pair's route through central_case);
+    // other powers take the general law by both routes (only m = 1 tests the inline case)
+    ASSERT_EQ(c.loop_case, m == 1 ? LOOP_CENTRAL : LOOP_GENERAL);
     int fast_cases = 0;
     for (int trial = 0; trial < 4000; ++trial) {
       PairState s;
