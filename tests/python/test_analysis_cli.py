@@ -64,7 +64,7 @@ def test_analyze_a_real_run(dm2, dm2_env, lmp, tmp_path):
     pngs = sorted(p.name for p in out.glob("*.png"))
     assert pngs == sorted(["velocity_field.png", "vortex_zoom.png", "free_surface_history.png",
                            "free_surface_deviation.png", "distributions.png", "ejecta.png",
-                           "front_xt.png", "stress_history.png"])
+                           "front_xt.png", "stress_history.png", "hugoniot.png"])
     for p in pngs:
         data = (out / p).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 3000, p

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import figures
+from . import figures, runplots
 from .analysis.cracks import crack_overview
 from .analysis.distributions import GrainVelocityDistributions
 from .analysis.ejecta import Ejecta, break_summary
@@ -112,7 +112,8 @@ REGISTRY.register(AnalysisSpec(
     summary_items=(("U_s (m/s)", "front.shock_speed", 1, 4),
                    ("U_s jump (m/s)", "front.shock_speed_jump", 1, 4)),
     options=(_time_option("time_of_interest"),),
-    figures=(Figure("front_xt", figures.front_xt),),
+    figures=(Figure("front_xt", figures.front_xt),
+             Figure("hugoniot", runplots.hugoniot_point)),
 ))
 
 
@@ -571,4 +572,24 @@ REGISTRY.register(AnalysisSpec(
             "surface; cracks: clusters of their midpoints (connected within 1.5 µm) at least "
             "3 µm long"),),
     summary_items=(("breaks (all)", "breaks.total", 1, 3),),
+))
+
+
+# ---------------------------------------------------------------------------------------------
+# the energy balance, from energy.txt (no pass over the frames)
+
+
+def _energy_metrics(ctx):
+    path = Path(ctx.run.path) / runplots.ENERGY_FILE
+    if not path.is_file():
+        return None
+    return {"energy": runplots.energy_summary(runplots.read_energy(path))}
+
+
+REGISTRY.register(AnalysisSpec(
+    name="energy",
+    help="the energy balance of energy.txt (kinetic, potential, thermal, total)",
+    make=None,
+    metrics=_energy_metrics,
+    figures=(Figure("energy_balance", runplots.energy_balance, runplots.has_energy),),
 ))

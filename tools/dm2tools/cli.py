@@ -7,6 +7,7 @@
                                                      the validation report in --out
     dm2 front | stress | freesurface | vortices | distributions | ejecta RUN
                                                      one analysis, its summary and figures
+    dm2 movie RUN [--out FILE] [--every N] [--fps F] the velocity field over time (mp4, GIF)
     dm2 calibrate ...                                the Hugoniot calibration (issue 5)
 
 Every command that analyses first checks the run folders (dm2tools.rundir.check_run:
@@ -214,6 +215,9 @@ def build_parser():
         p.add_argument("run", help="run directory")
         common(p, [name])
         p.set_defaults(func=cmd_single)
+
+    from .movie import add_parser as add_movie_parser
+    add_movie_parser(sub, partial)
 
     sub.add_parser("calibrate", help="Hugoniot calibration of alpha (dm2tools.calibrate; "
                                      "`dm2 calibrate --help`)", add_help=False)

@@ -13,7 +13,8 @@
   the definitions in full; the main numbers per velocity; the runs;
 * ``metrics.json``: every run's metrics, mean, standard deviation and count per velocity, the
   table, the verdicts, the detector check, the crack statistics;
-* ``figures/``: ``summary.png`` (every check across the seeds), ``vortex_detector_check.png``
+* ``figures/``: ``summary.png`` (every check across the seeds), ``validation_overview.png``
+  (every check on one page, normalised to its band), ``vortex_detector_check.png``
   and the figures of one representative run per velocity, ``figures/v<V>_s<seed>/``.
 
 With several runs at one velocity (different seeds) the project's value is mean ± standard
@@ -246,6 +247,8 @@ def build_report(runs, out_dir, figures=None, command=None, detector=True):
     staged = _stage_figures(out_dir, reps, figures)
     fig_dir = out_dir / "figures"
     figs.validation_summary(verdicts, fig_dir)
+    from .overview import validation_overview
+    validation_overview(verdicts, fig_dir)
     checks = []
     if detector:
         from .detector_check import DEFAULT_NOISE, run_check
@@ -297,7 +300,12 @@ def build_report(runs, out_dir, figures=None, command=None, detector=True):
             r["reason"])) + " |")
     L += ["", "![across the seeds](figures/summary.png)", "",
           "*Each check across the seeds: the band (grey), the paper's value (star), this "
-          "project's mean ± standard deviation (square) and each seed (dots).*"]
+          "project's mean ± standard deviation (square) and each seed (dots).*",
+          "", "![one page: every check, normalised to its band]"
+              "(figures/validation_overview.png)", "",
+          "*Every check on one page, normalised to its band (lower edge 0, upper edge 1): "
+          "the band (grey), the paper's value (star), this project's mean with the spread "
+          "over the seeds (square, error bar: the standard deviation) and each seed (dots).*"]
 
     # the bands
     L += ["", "## Verdict bands", "",
