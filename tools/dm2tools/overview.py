@@ -60,7 +60,7 @@ def _value_text(check, vd):
     if vd.get("mean") is None:
         return vd.get("text", "no value")
     text = check.show(vd["mean"], unit=False)
-    if vd.get("std") is not None:
+    if vd.get("std") is not None and vd["std"] > 1e-6 * abs(vd["mean"]):
         text += f" ± {vd['std'] * check.scale:.2g}"
     return text + (f" {check.unit}" if check.unit else "") + f" (n = {vd['n']})"
 
@@ -125,12 +125,12 @@ def validation_overview(verdicts, folder, name="validation_overview.png"):
             jit = np.linspace(-0.15, 0.15, len(vals)) if len(vals) > 1 else [0.0]
             for j, v in zip(jit, vals):
                 ax.plot(_clip(v), y + 0.18 + j * 0.5, "<" if v < ZMIN else ">" if v > ZMAX
-                        else "o", ms=3.5, color=col, alpha=0.7, zorder=4)
+                        else "o", ms=3.5, color=col, alpha=0.7, zorder=4, clip_on=False)
         if r["mean"] is not None:
             m = r["mean"]
             ax.errorbar(_clip(m), y - 0.12, xerr=r["err"] if ZMIN <= m <= ZMAX else None,
                         fmt="<" if m < ZMIN else ">" if m > ZMAX else "s", color=col, ms=6,
-                        capsize=3, zorder=5)
+                        capsize=3, zorder=5, clip_on=False)
         ax.text(1.01, y, f"{_value_text(c, vd)};  band {c.band()};  {_short_verdict(vd)}",
                 transform=ax.get_yaxis_transform(), va="center", fontsize=7.5, color="0.15")
     ax.set_yticks(range(n))
