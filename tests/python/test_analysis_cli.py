@@ -3,6 +3,7 @@ answers, the report over several runs, the campaign (dry run and a real one with
 deck), and the error messages for missing files."""
 
 import json
+import re
 import shutil
 import subprocess
 
@@ -184,3 +185,50 @@ def test_missing_files_give_clear_errors(dm2, tmp_path):
     # a folder without run.json: the report needs its analysis/metrics.json
     p = dm2("report", tmp_path / "none", check=False)
     assert p.returncode == 1 and "metrics.json" in p.stderr and "dm2 analyze" in p.stderr
+
+
+PHASE_LINE = re.compile(r"^\[dm2\] (.+?): (.+): (\d+\.\d) s \(elapsed (\d+\.\d) s\)$")
+
+
+def test_analyze_out_takes_the_figures_too(dm2, tmp_path):
+    """--out: the run's figures and metrics.json under it, the report there, nothing written
+    into the run folder; a line per phase with its seconds on stderr."""
+    run = tmp_path / "demo_out"
+    demo_run(run, sigma_fs=6.0, seed=3)
+    before = sorted(p.relative_to(run) for p in run.rglob("*"))
+    out = tmp_path / "elsewhere"
+    proc = dm2("analyze", run, "--out", out)
+    assert sorted(p.relative_to(run) for p in run.rglob("*")) == before
+    assert not (run / "analysis").exists()
+    pngs = sorted(p.name for p in (out / "analysis").glob("*.png"))
+    assert {"front_xt.png", "free_surface_history.png", "velocity_field.png"} <= set(pngs)
+    assert (out / "analysis" / "metrics.json").is_file()
+    assert (out / "report.md").is_file() and (out / "metrics.json").is_file()
+    assert (out / "figures" / "summary.png").is_file()
+    assert f"[dm2] report: {out / 'report.md'}" in proc.stdout
+    phases = [m.group(2) for m in map(PHASE_LINE.match, proc.stderr.splitlines()) if m]
+    for start in ("checked 1 run folder", "checked the run folder", "read the dump (",
+                  "the analyses over the frames (", "the metrics",
+                  f"wrote {out / 'analysis' / 'metrics.json'}",
+                  f"drew {len(pngs)} figures in {out / 'analysis'}", f"the report in {out}"):
+        assert any(p.startswith(start) for p in phases), (start, proc.stderr[-3000:])
+    # the folder --out made is one dm2 report takes
+    dm2("report", out, "--out", tmp_path / "again", "--no-detector-check")
+    assert (tmp_path / "again" / "report.md").is_file()
+    # --quiet: no phase lines
+    quiet = dm2("analyze", run, "--out", tmp_path / "q", "--quiet", "--no-figures",
+                "--only", "front")
+    assert not [x for x in quiet.stderr.splitlines() if PHASE_LINE.match(x)]
+    assert not (run / "analysis").exists()
+
+
+def test_analysis_dirs_of_several_runs(tmp_path):
+    from dm2tools.pipeline import analysis_dirs
+
+    a, b, c = tmp_path / "x" / "impact_89", tmp_path / "y" / "impact_89", tmp_path / "v250"
+    assert analysis_dirs([a, b]) == {str(a): a / "analysis", str(b): b / "analysis"}
+    out = tmp_path / "out"
+    assert analysis_dirs([a], out) == {str(a): out / "analysis"}
+    assert analysis_dirs([a, b, c], out) == {str(a): out / "impact_89" / "analysis",
+                                             str(b): out / "impact_89-2" / "analysis",
+                                             str(c): out / "v250" / "analysis"}

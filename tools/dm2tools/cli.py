@@ -14,11 +14,15 @@ complete.json, run.json's keys, the dump's frames against run.json, the other ou
 refuses, writing nothing, when one has a problem; ``--partial`` analyses an incomplete run
 and marks the report "PARTIAL RUN:".
 
-Run ``dm2 <command> --help`` for the options. Each run's figures and its ``metrics.json`` go
-to ``<run>/analysis/``; ``report.md``, the report's ``metrics.json`` (all runs, mean and
-std per velocity, verdicts) and ``figures/`` go to ``--out``, by default the run directory for
-one run and ``report/`` in the runs' common parent for several. The report names the command
-that made it on its first lines.
+Run ``dm2 <command> --help`` for the options. ``dm2 analyze`` writes each run's figures and
+its ``metrics.json`` to ``<run>/analysis/``, and ``report.md``, the report's ``metrics.json``
+(all runs, mean and std per velocity, verdicts) and ``figures/`` to the run directory for one
+run and to ``report/`` in the runs' common parent for several. With ``--out DIR`` everything
+goes under DIR and nothing into the run folders: the report there, each run's figures and
+metrics.json in ``DIR/analysis/`` (one run) or ``DIR/<run folder's name>/analysis/`` (several;
+``dm2 report`` takes those folders). The report names the command that made it on its first
+lines. ``dm2 analyze`` prints a line per phase (check, breaks, dump, analyses, metrics,
+figures, report) with its seconds to stderr (not with ``--quiet``).
 """
 
 import argparse
@@ -41,12 +45,13 @@ def _options(args, names=None):
 
 
 def cmd_analyze(args):
-    from .pipeline import analyze_and_report
+    from .pipeline import Progress, analyze_and_report
 
     names = args.only.split(",") if args.only else None
     analyze_and_report(args.runs, args.out, names, not args.no_figures, not args.quiet,
                        _options(args), command=getattr(args, "command_line", None),
-                       partial=args.partial)
+                       partial=args.partial, analysis_out=args.out,
+                       progress=Progress(enabled=not args.quiet))
     return 0
 
 
@@ -94,12 +99,12 @@ def cmd_campaign(args):
 
 def cmd_single(args):
     from .jsonio import json_ready, write_json
-    from .pipeline import analyze_run, draw_figures, partial_line
+    from .pipeline import Progress, analyze_run, draw_figures, partial_line
 
     registry = _registry()
     name = args.command
     analysis = analyze_run(args.run, [name], verbose=not args.quiet, partial=args.partial,
-                           **_options(args, [name]))
+                           progress=Progress(enabled=not args.quiet), **_options(args, [name]))
     m = analysis.metrics
     # its own section and those computed from the run's files and the other results
     shown = [name] + [spec.name for spec in registry.derived()]
@@ -142,7 +147,8 @@ def build_parser():
     registry = _registry()
 
     def common(p, names=None):
-        p.add_argument("--quiet", action="store_true", help="no progress bar")
+        p.add_argument("--quiet", action="store_true",
+                       help="no progress bar and no phase lines")
         partial(p)
         for option in registry.options(names).values():
             p.add_argument(option.flag, **option.argparse)
@@ -151,12 +157,18 @@ def build_parser():
                                        "and report.md",
                        description="Analyse each run directory (run.json, dump.lammpstrj.gz, "
                                    "optional fs_grains.txt and breaks.dump): figures and "
-                                   "metrics.json in <run>/analysis/, then report.md and "
-                                   "metrics.json of all runs (mean ± std per velocity).")
+                                   "metrics.json in <run>/analysis/ (under --out with it), "
+                                   "then report.md and metrics.json of all runs (mean ± std "
+                                   "per velocity). A line per phase with its seconds goes "
+                                   "to stderr.")
     p.add_argument("runs", nargs="+", help="run directories, e.g. out/impact_89")
-    p.add_argument("--out", help="folder of report.md and the report's metrics.json "
-                                 "(default: the run directory for one run, report/ in the "
-                                 "common parent of several)")
+    p.add_argument("--out", help="folder of everything written: report.md, the report's "
+                                 "metrics.json and figures/, and each run's metrics.json and "
+                                 "figures in <out>/analysis/ (one run) or "
+                                 "<out>/<run name>/analysis/ (several); nothing goes into the "
+                                 "run folders (default: report in the run directory for one "
+                                 "run, report/ in the common parent of several; each run's "
+                                 "in <run>/analysis/)")
     p.add_argument("--only", help="comma-separated analyses (default all): "
                                   + ",".join(registry.frame_analyses()))
     p.add_argument("--no-figures", action="store_true", help="metrics only")
