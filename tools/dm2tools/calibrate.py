@@ -191,13 +191,13 @@ def table(target, alpha, velocities, orients, workdir, quiet=False, **run_kw):
 def spall(alpha, rho0=COPPER.rho0, strain_rate=2.0e6, ncell=(8, 12), orient="bond"):
     """Uniaxial tension (uniaxial strain) of the aligned crystal along the impact direction until
     the first link breaks at rmax: the stress just before, virial (continuum) and Eq. (1)."""
-    import lammps
+    from .lmp import new_lammps
 
     lat = ("a1 1.7320508075688772 0 0 a2 0 1 0" if orient == "bond"
            else "a1 1 0 0 a2 0 1.7320508075688772 0")
     d = COPPER.d
     mass = element_mass(rho0, d)
-    lmp = lammps.lammps(cmdargs=["-nocite", "-log", "none", "-screen", "none"])
+    lmp = new_lammps()
     try:
         lmp.commands_string(f"""
 units si
