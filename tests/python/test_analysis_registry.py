@@ -130,7 +130,8 @@ def test_a_new_analysis_is_one_module_and_its_declaration(run, tmp_path, capsys)
         assert (run / "analysis" / "toyheight.json").is_file()
         assert cli.main(["analyze", str(run), "--quiet", "--only", "front,toyheight",
                          "--toy-scale", "2", "--out", str(tmp_path / "rep")]) == 0
-        metrics = json.loads((run / "analysis" / "metrics.json").read_text())
+        # with --out, the run's metrics.json (and figures) go under it
+        metrics = json.loads((tmp_path / "rep" / "analysis" / "metrics.json").read_text())
         assert metrics["toyheight"] == m["toyheight"]
         # the report: its row in the details, its summary item
         groups = validation.by_velocity([metrics])
