@@ -46,7 +46,7 @@ def tiny(tmp_path_factory, dm2_env, lmp):
 def test_dump_columns_and_frames(tiny):
     cols = dump_columns(tiny.dump_path)
     assert cols == ["id", "mol", "type", "x", "y", "z", "vx", "vy", "vz", "omegaz", "temp",
-                    "sxx", "sxy", "syx", "syy", "press", "links"]
+                    "sxx", "sxy", "syx", "syy", "press", "links", "radius"]
     u = tiny.universe
     assert u.trajectory.n_frames == STEPS // 50 + 1
     assert list(frame_steps(u)[:3]) == [0, 50, 100]

@@ -73,7 +73,7 @@ def test_outputs_for_the_analysis(specimen):
         head = [next(fh) for _ in range(9)]
     assert head[-1].split()[2:] == ["id", "mol", "type", "x", "y", "z", "vx", "vy", "vz",
                                     "omegaz", "temp", "sxx", "sxy", "syx", "syy", "press",
-                                    "links"]
+                                    "links", "radius"]
 
 
 def test_momentum_changes_by_the_wall_impulse_and_energy_balance(repo_root, dm2_env, lmp,

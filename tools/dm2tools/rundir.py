@@ -6,8 +6,8 @@ A run directory holds (written by ``inputs/impact.in``):
     the run's parameters, see :class:`RunParams`.
 ``dump.lammpstrj.gz`` (required by the dump analyses; ``dump.lammpstrj`` is accepted too)
     LAMMPS custom dump, every 0.5 ns, columns
-    ``id mol type x y z vx vy vz omegaz temp sxx sxy syx syy press links``. SI units; 2D (z = 0).
-    Only ``id mol x y z vx vy vz`` are required: the stress, ``temp``, ``omegaz`` and ``links``
+    ``id mol type x y z vx vy vz omegaz temp sxx sxy syx syy press links radius`` (``radius``
+    for dump viewers such as OVITO; older dumps lack it). SI units; 2D (z = 0). Only ``id mol x y z vx vy vz`` are required: the stress, ``temp``, ``omegaz`` and ``links``
     columns are read when present and the analyses that need them say so when they are not.
 ``fs_grains.txt`` (optional)
     LAMMPS ``fix ave/chunk`` (or ``ave/time`` vector) output: the mean y-velocity of each

@@ -395,7 +395,7 @@ dump            b all local 50 ${out}/breaks.dump c_brk[1] c_brk[2] c_brk[3] c_b
 dump_modify     b colname 1 time colname 2 id1 colname 3 id2 colname 4 x colname 5 y &
                 colname 6 z colname 7 gb colname 8 kind
 dump            d all custom 50 ${out}/dump.lammpstrj.gz id mol type x y z vx vy vz omegaz &
-                c_pt c_s[1] c_s[2] c_s[3] c_s[4] c_s[5] c_a[1]
+                c_pt c_s[1] c_s[2] c_s[3] c_s[4] c_s[5] c_a[1] radius
 dump_modify     d colname c_pt temp colname c_s[1] sxx colname c_s[2] sxy colname c_s[3] syx &
                 colname c_s[4] syy colname c_s[5] press colname c_a[1] links
 print           """{"v": ${v}, "seed": ${seed}, "dt": 1e-11, "dump_every": 50, "fs_every": 10,
