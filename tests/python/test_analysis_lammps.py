@@ -51,8 +51,8 @@ def test_dump_columns_and_frames(tiny):
     assert u.trajectory.n_frames == STEPS // 50 + 1
     assert list(frame_steps(u)[:3]) == [0, 50, 100]
     ts = u.trajectory[10]
-    # MDAnalysis's time is step x dt, dt given in ps: 500 x 10 ps
-    assert ts.time == pytest.approx(5000.0)
+    # DM2DumpReader's time is step x dt in s: 500 x 1e-11 s
+    assert ts.time == pytest.approx(5e-9, rel=1e-12)
     assert set(ts.data) >= {"mol", "temp", "sxx", "syy", "press", "links", "origin"}
     fr = Frame.from_ts(ts, tiny.params)
     assert fr.time == pytest.approx(5e-9)
@@ -60,13 +60,15 @@ def test_dump_columns_and_frames(tiny):
 
 
 def test_positions_are_absolute(tiny):
-    """MDAnalysis shifts each box to the origin; the reader puts the origin back: element 1 of
-    the wall was created at (0, 0), while the shrink-wrapped box starts at y = -4.2e-9 m."""
+    """MDAnalysis's own reader shifts each box to the origin; DM2DumpReader does not: element 1
+    of the wall was created at (0, 0), while the shrink-wrapped box starts at y = -4.2e-9 m."""
     fr = tiny.frame(0)
     assert fr.box[2] < -1e-9
     assert fr.pos[0] == pytest.approx([0.0, 0.0], abs=1e-12)
     last = tiny.frame(-1)
     assert last.pos[0] == pytest.approx([0.0, 0.0], abs=1e-12)   # the frozen wall stays put
+    ts = tiny.universe.trajectory[0]                             # and the Universe's own
+    assert ts.positions[0, :2] == pytest.approx([0.0, 0.0], abs=1e-12)
 
 
 def test_initial_state_and_reference(tiny):

@@ -16,10 +16,11 @@ A run directory holds (written by ``inputs/impact.in``):
     ``dump local`` of ``compute dm2/break/local``: ``time id1 id2 x y z gb kind``, see
     :func:`read_breaks`.
 
-The dump is read with MDAnalysis's LAMMPS dump reader. That reader stores positions as float32
-and shifts every frame's box to the origin; :class:`DM2DumpReader` is the same reader that also
-keeps each frame's lower box corner (``ts.data["origin"]``), so :class:`Frame` gives absolute
-LAMMPS coordinates in float64, comparable with ``y_wall`` and with the break positions.
+The dump is read into memory by :class:`FrameStore` (the analyses), or as an MDAnalysis
+Universe by :func:`open_dump` with :class:`DM2DumpReader`: absolute positions (MDAnalysis's own
+LAMMPS reader shifts every frame's box to the origin), times in s from the run's dt, masses in
+kg. :class:`Frame` gives the analyses' float64 arrays in absolute LAMMPS coordinates,
+comparable with ``y_wall`` and with the break positions.
 Heights in the analyses are measured from the impact end (:attr:`Reference.y_impact`).
 """
 
@@ -35,8 +36,10 @@ from pathlib import Path
 import numpy as np
 import MDAnalysis as mda
 from MDAnalysis.coordinates.LAMMPS import DumpReader
+from MDAnalysis.lib import util
+from MDAnalysis.lib.util import store_init_arguments
 
-from .copper import break_distance, element_mass
+from .copper import COPPER, break_distance, deck_variables, element_mass
 from .hugoniot import Hugoniot
 
 #: columns of the impact dumps the analyses read beyond id, x, y, z, vx, vy, vz
@@ -195,49 +198,149 @@ def wrap_periodic(x, x0, width):
 # the dump
 
 
-class _BoxBoundsTap:
-    """File proxy that remembers the lower box bounds of the last ``ITEM: BOX BOUNDS`` read."""
-
-    def __init__(self, f):
-        self._f = f
-        self._pending = 0
-        self._lo = []
-        self.lo = (0.0, 0.0, 0.0)
-
-    def readline(self):
-        line = self._f.readline()
-        if self._pending:
-            self._lo.append(float(line.split()[0]))
-            self._pending -= 1
-            if not self._pending:
-                self.lo = tuple(self._lo)
-        elif line.startswith("ITEM: BOX BOUNDS"):
-            self._pending = 3
-            self._lo = []
-        return line
-
-    def __getattr__(self, name):
-        return getattr(self._f, name)
+def _run_json_dt(path):
+    """The time step ``dt`` (s) of the run.json next to a dump, or None."""
+    rj = Path(path).parent / RUN_JSON_NAME
+    try:
+        value = json.loads(rj.read_text()).get("dt")
+        return float(value) if value is not None else None
+    except (OSError, ValueError, AttributeError, TypeError):
+        return None
 
 
 class DM2DumpReader(DumpReader):
-    """MDAnalysis's LAMMPS dump reader that also keeps each frame's box origin.
+    """MDAnalysis reader of a DM2 (LAMMPS custom) dump in SI units: absolute positions, real
+    times.
 
-    ``ts.data["origin"]`` is (xlo, ylo, zlo) of the frame, the shift the reader subtracted from
-    the positions. Reading the frames in order does not seek (fast on gzipped dumps). Use with
-    ``format="DM2DUMP", topology_format="LAMMPSDUMP"``.
+    Unlike MDAnalysis's own LAMMPS dump reader (``format="LAMMPSDUMP"``), which shifts every
+    frame's box to the origin and reports ``ts.time`` as the step number times its ``dt`` in
+    "ps", this reader gives
+
+    - ``ts.positions``: the dump's x y z as they are (absolute LAMMPS coordinates, m; float32,
+      as MDAnalysis stores every position: ``float32(x)`` of the text's number);
+    - ``ts.velocities`` (vx vy vz, m/s) and ``ts.forces`` (fx fy fz, N) when in the dump;
+    - ``ts.time``: step x ``timestep`` in **s** (``timestep`` the run's MD time step, s: the
+      argument, else ``dt`` of the ``run.json`` next to the dump; neither is an error);
+      ``trajectory.dt``: the time between the first two frames, s;
+    - ``ts.dimensions``: the box lengths (m) and 90° angles; ``ts.data["origin"]`` its lower
+      corner (xlo, ylo, zlo), ``ts.data["step"]`` the step, and the ``additional_columns``
+      (float64) as in MDAnalysis.
+
+    MDAnalysis labels its units Å, Å/ps and ps; this reader declares none
+    (``units`` all None), so MDAnalysis converts nothing, and wherever it (or one of its
+    analyses) says Å, Å/ps, ps, amu, read m, m/s, s, kg. Orthogonal boxes only (the DM2
+    decks'). Frames read in order are read without seeking (a seek in a gzipped text file
+    rewinds it). Use with ``format="DM2DUMP", topology_format="LAMMPSDUMP"``; masses are the
+    topology's: :func:`open_dump` sets them.
     """
 
     format = "DM2DUMP"
+    units = {"time": None, "length": None, "velocity": None}
+
+    @store_init_arguments
+    def __init__(self, filename, timestep=None, **kwargs):
+        dt = float(timestep) if timestep is not None else _run_json_dt(filename)
+        self.timestep = float("nan") if dt is None else dt
+        super().__init__(filename, **kwargs)
+        if dt is None:                      # (after the base's init: the reader closes)
+            self.close()
+            raise ValueError(f"{filename}: no MD time step for the frame times: give "
+                             "timestep=<dt in s> or put the run's run.json (with 'dt') next "
+                             "to the dump")
 
     def _reopen(self):
         super()._reopen()
-        self._file = _BoxBoundsTap(self._file)
+        # the timestep asks its reader for dt (_get_dt) when first asked
+        self.ts._reader = weakref.ref(self)
+
+    def _get_dt(self):
+        """Time between the first two frames (s); MDAnalysis's ``trajectory.dt``."""
+        steps = []
+        with util.anyopen(self.filename) as f:
+            for k, line in enumerate(f):
+                if k % (self.n_atoms + 9) == 1:
+                    steps.append(int(line))
+                    if len(steps) == 2:
+                        return (steps[1] - steps[0]) * self.timestep
+        raise AttributeError("one frame: no time between frames")
 
     def _read_next_timestep(self):
-        ts = super()._read_next_timestep()
-        ts.data["origin"] = np.array(self._file.lo, dtype=np.float64)
+        f = self._file
+        ts = self.ts
+        ts.frame += 1
+        if ts.frame >= len(self):
+            raise EOFError
+        head = [f.readline() for _ in range(9)]
+        if (not head[0].startswith("ITEM: TIMESTEP") or not head[2].startswith("ITEM: NUMBER")
+                or not head[4].startswith("ITEM: BOX BOUNDS")
+                or not head[8].startswith("ITEM: ATOMS")):
+            raise ValueError(f"{self.filename}: frame {ts.frame} is not a LAMMPS custom dump "
+                             f"frame (header {head!r})")
+        step, n = int(head[1]), int(head[3])
+        if n != self.n_atoms:
+            raise ValueError("Number of atoms in trajectory changed this is not supported in "
+                             "MDAnalysis")
+        bounds = [line.split() for line in head[5:8]]
+        if any(len(b) != 2 for b in bounds):
+            raise ValueError(f"{self.filename}: a triclinic box; DM2DumpReader reads orthogonal "
+                             "boxes only (MDAnalysis's format='LAMMPSDUMP' reads it, shifted)")
+        lo = np.array([float(b[0]) for b in bounds])
+        hi = np.array([float(b[1]) for b in bounds])
+        names = head[8].split()[2:]
+        col = {c: i for i, c in enumerate(names)}
+        body = "".join([f.readline() for _ in range(n)])
+        table = np.fromstring(body, dtype=np.float64, sep=" ")
+        if table.size != n * len(names):
+            raise ValueError(f"{self.filename}: the frame of step {step} has {table.size} "
+                             f"values, not {n} x {len(names)} (not numbers, or cut short)")
+        table = table.reshape(n, len(names))
+        if "id" in col:
+            table = table[np.argsort(table[:, col["id"]], kind="stable")]
+        ts.data["step"] = step
+        ts.data["time"] = step * self.timestep
+        ts.data["origin"] = lo
+        ts.dimensions = [*(hi - lo), 90.0, 90.0, 90.0]
+        ts.positions = self._coordinates(table, col, lo, hi)
+        for kind, cols in (("velocities", ("vx", "vy", "vz")), ("forces", ("fx", "fy", "fz"))):
+            if all(c in col for c in cols):
+                setattr(ts, "has_" + kind, True)
+                setattr(ts, kind, table[:, [col[c] for c in cols]].astype(np.float32))
+        for key in self._extra_keys(names, ts.frame):
+            ts.data[key] = table[:, col[key]].copy()
         return ts
+
+    def _coordinates(self, table, col, lo, hi):
+        """Absolute float32 positions in the convention of the columns present (MDAnalysis's
+        order: x, xs, xu, xsu; ``unwrap_images`` adds the image flags)."""
+        conv = self.lammps_coordinate_convention
+        names = self._coordtype_column_names
+        if conv == "auto":
+            conv = next((c for c in names if all(x in col for x in names[c])), None)
+            if conv is None:
+                raise ValueError("No coordinate information detected")
+            self.lammps_coordinate_convention = conv
+        if not all(x in col for x in names[conv]):
+            raise ValueError(f"No coordinates following convention {conv} found in timestep")
+        xyz = table[:, [col[x] for x in names[conv]]]
+        if conv.startswith("scaled"):
+            xyz = lo + xyz * (hi - lo)
+        if self._unwrap:
+            if not all(x in col for x in ("ix", "iy", "iz")):
+                raise ValueError("Trajectory must have image flag in order to unwrap.")
+            xyz = xyz + table[:, [col["ix"], col["iy"], col["iz"]]] * (hi - lo)
+        return xyz.astype(np.float32)
+
+    def _extra_keys(self, names, frame):
+        """The additional columns to keep (MDAnalysis's rule)."""
+        extra = self._additional_columns
+        if extra is True:
+            return [c for c in names if c not in self._parsable_columns]
+        if not extra:
+            return []
+        if frame == 0 and not all(c in names for c in extra):
+            warnings.warn("Some of the additional columns are not present in the file, they "
+                          "will be ignored")
+        return [c for c in extra if c in names]
 
     def _read_frame(self, frame):
         # the next frame is where the file is: no seek. (MDAnalysis's analyses read frame by
@@ -271,12 +374,78 @@ def first_step(path):
     raise ValueError(f"{path} has no 'ITEM: TIMESTEP' line")
 
 
-def open_dump(path, dt=1e-11, columns=EXTRA_COLUMNS):
-    """An MDAnalysis Universe of a DM2 impact dump, in SI units.
+def data_file_masses(path):
+    """Per-atom masses (kg) of a LAMMPS data file, as ``read_data`` sets them: {id: mass}.
 
-    ``dt`` is the MD time step in s: MDAnalysis's LAMMPS reader reports ``ts.time`` as
-    step x dt, so it is given the step in ps (``dt * 1e12``) and ``ts.time`` is in ps.
-    The analyses use ``ts.data["step"] * dt`` in seconds instead.
+    ``atom_style sphere`` (the Atoms section ``id type diameter density x y z``, as
+    ``write_data`` marks it ``Atoms # sphere``): mass = density x (pi/6) diameter^3 (LAMMPS's
+    rule in 2D too), or the density itself for a diameter 0; other styles: the type's mass of
+    the Masses section (``atomic``/``charge``: type in column 2, the molecular styles in 3)."""
+    masses, atoms, style, section = {}, {}, None, None
+    with open(path) as f:
+        for line in f:
+            text = line.split("#")[0].strip()
+            head = line.strip()
+            if head and not head[0].isdigit() and not head[0] in "-+.":
+                section = text.split()[0] if text else None
+                if section == "Atoms" and "#" in line:
+                    style = line.split("#", 1)[1].split()[0]
+                continue
+            if not text:
+                continue
+            w = text.split()
+            if section == "Masses":
+                masses[int(w[0])] = float(w[1])
+            elif section == "Atoms":
+                atoms[int(w[0])] = w
+    if not atoms:
+        raise ValueError(f"{path}: no Atoms section (not a LAMMPS data file?)")
+    out = {}
+    for i, w in atoms.items():
+        if style in ("sphere", "bpm/sphere"):
+            diameter, density = float(w[2]), float(w[3])
+            out[i] = density * np.pi / 6.0 * diameter ** 3 if diameter > 0 else density
+        else:
+            k = 1 if style in (None, "atomic", "charge") else 2
+            if int(w[k]) not in masses:
+                raise ValueError(f"{path}: no mass of atom type {w[k]} (Masses section)")
+            out[i] = masses[int(w[k])]
+    return out
+
+
+def element_masses(ids, present, params=None, data=None):
+    """(masses (N,) kg or None, where they come from) for the elements ``ids`` of a dump with
+    the columns ``present``: the dump's ``mass`` column (None here: the topology has read it),
+    else the data file ``data``, else run.json's ``mass``, else copper's element mass of
+    dm2tools.copper (copper.in's formula, with the run's rho0 and d when ``params`` is given;
+    ``mass3`` in 3D)."""
+    if "mass" in present:
+        return None, "the dump's mass column"
+    if data is not None:
+        by_id = data_file_masses(data)
+        missing = [int(i) for i in ids if int(i) not in by_id]
+        if missing:
+            raise ValueError(f"{data}: no atom(s) {missing[:5]} of the dump")
+        return np.array([by_id[int(i)] for i in ids]), f"the data file {data}"
+    if params is not None and params.raw.get("mass") is not None:
+        return np.full(len(ids), params.mass), "run.json's mass"
+    rho0, d = (params.rho0, params.d) if params is not None else (COPPER.rho0, COPPER.d)
+    dim3 = params is not None and params.raw.get("dim") == 3
+    mass = deck_variables(rho0=rho0, d=d)["mass3" if dim3 else "mass"]
+    return np.full(len(ids), mass), (
+        f"copper's element mass (dm2tools.copper: copper.in's {'mass3' if dim3 else 'mass'}"
+        f" for rho0 = {rho0:g}, d = {d:g}{', 2D: kg per metre of depth' if not dim3 else ''}):"
+        " the dump has no mass column")
+
+
+def open_dump(path, dt=None, columns=EXTRA_COLUMNS, params=None, data=None):
+    """An MDAnalysis Universe of a DM2 impact dump (:class:`DM2DumpReader`), in SI units.
+
+    Positions absolute (m), velocities m/s, ``ts.time`` s (step x ``dt``; ``dt`` default the
+    run.json next to the dump), ``trajectory.dt`` the frame interval (s). Masses (kg): the
+    dump's ``mass`` column, else the LAMMPS data file ``data``, else ``params`` (run.json:
+    ``mass``, else copper's element mass of dm2tools.copper; ``params`` default the run.json
+    next to the dump, when it reads); ``universe.dm2_mass_source`` says which.
     """
     path = Path(path)
     present = dump_columns(path)
@@ -284,11 +453,23 @@ def open_dump(path, dt=1e-11, columns=EXTRA_COLUMNS):
     if missing:
         raise ValueError(f"{path} lacks the column(s) {' '.join(missing)} (has: "
                          f"{' '.join(present)}); the analyses need {' '.join(REQUIRED_COLUMNS)}")
+    if params is None and (path.parent / RUN_JSON_NAME).is_file():
+        try:
+            params = RunParams.read(path.parent / RUN_JSON_NAME)
+        except ValueError:
+            params = None
+    if dt is None and params is not None:
+        dt = params.dt
     extra = [c for c in columns if c in present]
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="Guessed all Masses")
-        return mda.Universe(str(path), format="DM2DUMP", topology_format="LAMMPSDUMP",
-                            additional_columns=extra, convert_units=False, dt=dt * 1e12)
+        warnings.filterwarnings("ignore", message="No mass column found")
+        u = mda.Universe(str(path), format="DM2DUMP", topology_format="LAMMPSDUMP",
+                         additional_columns=extra, convert_units=False, timestep=dt)
+    masses, u.dm2_mass_source = element_masses(u.atoms.ids, present, params, data)
+    if masses is not None:
+        u.atoms.masses = masses
+    return u
 
 
 #: the extra columns the analyses read from every frame (the others are left in the file by
@@ -436,9 +617,9 @@ def scan_dump(path):
 class FrameStore:
     """All frames of a dump, read in one pass and kept in memory for the analyses and figures.
 
-    The same numbers as MDAnalysis's reader through :meth:`Frame.from_ts` (positions and
-    velocities float32 as it stores them, positions relative to the box's lower corner;
-    elements in id order), for a fraction of the time: numpy parses each frame's text at
+    The same numbers as :class:`DM2DumpReader` through :meth:`Frame.from_ts` (positions and
+    velocities float32 as MDAnalysis stores them, positions kept relative to the box's lower
+    corner, the analyses' numbers; elements in id order), for a fraction of the time: numpy parses each frame's text at
     once, the file is decompressed once, and any frame is at hand afterwards (no seek in the
     gzipped text). Only ``id x y vx vy`` and the extra ``columns`` present (default
     :data:`ANALYSIS_COLUMNS`) are kept (``mol`` of the first frame only, ``sxx`` only without
@@ -506,8 +687,10 @@ class FrameStore:
         elif len(ids) != len(self.ids):
             raise ValueError(f"{self.path}: the number of elements changes at step {step}")
         lo = bounds[:, 0]
-        # as MDAnalysis: float32 coordinates, shifted to the box origin in float64 and
-        # stored as float32 again; float32 velocities; box lengths float32
+        # the analyses' positions (as MDAnalysis's LAMMPS reader stores them, and as
+        # Frame.from_ts makes them from DM2DumpReader's absolute ones): float32 coordinates,
+        # shifted to the box origin in float64 and stored as float32 again; float32
+        # velocities; box lengths float32
         table = table[order]
         xyz = table[:, [col["x"], col["y"], col["z"]]].astype(np.float32)
         xyz -= lo[None, :]
@@ -558,7 +741,7 @@ class Frame:
     def build(cls, step, origin, positions, velocities, lengths, data, params):
         """The frame of dump step ``step`` from the reader's arrays: ``positions`` (N, >= 2)
         relative to the box's lower corner ``origin`` (3,), ``velocities`` (N, >= 2) in the
-        lab frame and the box ``lengths`` (>= 2,), as MDAnalysis stores them (float32);
+        lab frame and the box ``lengths`` (>= 2,), float32 as MDAnalysis stores them;
         ``data`` the extra columns."""
         pos = positions[:, :2].astype(np.float64) + origin[:2]
         vel = velocities[:, :2].astype(np.float64)
@@ -571,12 +754,17 @@ class Frame:
     @classmethod
     def from_ts(cls, ts, params, index=None):
         """The frame of an MDAnalysis timestep of :class:`DM2DumpReader` (``index``: of those
-        atoms only)."""
+        atoms only), the same numbers as :meth:`FrameStore.frame`: the analyses' positions
+        are float32 relative to the box's lower corner plus the corner (float64), as they have
+        been since the reader was MDAnalysis's shifting one (their metrics are fixed:
+        tests/python/test_metrics_unchanged.py)."""
         sel = slice(None) if index is None else index
         data = {k: np.asarray(v)[sel] for k, v in ts.data.items()
                 if isinstance(v, np.ndarray) and v.shape[:1] == (ts.n_atoms,)}
-        return cls.build(int(ts.data["step"]), ts.data.get("origin", np.zeros(3)),
-                         ts.positions[sel], ts.velocities[sel], ts.dimensions, data, params)
+        origin = ts.data.get("origin", np.zeros(3))
+        relative = (ts.positions[sel].astype(np.float64) - origin).astype(np.float32)
+        return cls.build(int(ts.data["step"]), origin, relative, ts.velocities[sel],
+                         ts.dimensions, data, params)
 
     def column(self, name):
         """An extra column, or a KeyError saying that the dump does not have it."""
@@ -851,7 +1039,9 @@ class RunDir:
 
     @cached_property
     def universe(self):
-        return open_dump(self.dump_path, dt=self.params.dt)
+        """The dump as an MDAnalysis Universe (:func:`open_dump`): absolute positions (m),
+        ``ts.time`` in s (step x run.json's dt), masses in kg (``dm2_mass_source``)."""
+        return open_dump(self.dump_path, dt=self.params.dt, params=self.params)
 
     @cached_property
     def frames(self):

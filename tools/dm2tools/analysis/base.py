@@ -62,7 +62,8 @@ class Dm2Analysis:
         progress bar (also ``run(verbose=True)``).
 
     After :meth:`run`: ``results``, ``n_frames``, ``frames`` (the dump frame indices),
-    ``times`` (MDAnalysis's ``ts.time``, ps).
+    ``times`` (the frames' ``ts.time``, s: step x dt, as :class:`dm2tools.rundir.DM2DumpReader`
+    gives it).
     """
 
     def __init__(self, atoms, params, reference=None, verbose=False):
@@ -116,11 +117,11 @@ class Dm2Analysis:
 
 
 def _frames_of(source, params, frames):
-    """(dump frame index, MDAnalysis time in ps, Frame) of the frames ``frames`` (a slice) of a
-    FrameStore or a Universe, in order; and how many there are."""
+    """(dump frame index, time in s (step x dt, the reader's ``ts.time``), Frame) of the frames
+    ``frames`` (a slice) of a FrameStore or a Universe, in order; and how many there are."""
     if isinstance(source, FrameStore):
         indices = range(len(source))[frames]
-        times = source.steps * params.dt * 1e12             # ps, as MDAnalysis's ts.time
+        times = source.steps * params.dt                    # s, as DM2DumpReader's ts.time
         return len(indices), ((i, float(times[i]), source.frame(i, params)) for i in indices)
     trajectory = source.universe.trajectory
     indices = range(trajectory.n_frames)[frames]
