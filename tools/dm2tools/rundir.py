@@ -208,6 +208,21 @@ def _run_json_dt(path):
         return None
 
 
+def _first_steps(path):
+    """The steps of the first two frames of a LAMMPS dump (one when it has one frame)."""
+    steps = []
+    with util.anyopen(str(path)) as f:
+        f.readline()
+        steps.append(int(f.readline()))
+        f.readline()
+        n = int(f.readline())
+        for _ in range(n + 5):              # the box, the ATOMS line, the atoms
+            f.readline()
+        if f.readline().startswith("ITEM: TIMESTEP"):
+            steps.append(int(f.readline()))
+    return steps
+
+
 class DM2DumpReader(DumpReader):
     """MDAnalysis reader of a DM2 (LAMMPS custom) dump in SI units: absolute positions, real
     times.
@@ -241,6 +256,8 @@ class DM2DumpReader(DumpReader):
     def __init__(self, filename, timestep=None, **kwargs):
         dt = float(timestep) if timestep is not None else _run_json_dt(filename)
         self.timestep = float("nan") if dt is None else dt
+        steps = _first_steps(filename)
+        self._frame_dt = (steps[1] - steps[0]) * self.timestep if len(steps) == 2 else None
         super().__init__(filename, **kwargs)
         if dt is None:                      # (after the base's init: the reader closes)
             self.close()
@@ -250,19 +267,8 @@ class DM2DumpReader(DumpReader):
 
     def _reopen(self):
         super()._reopen()
-        # the timestep asks its reader for dt (_get_dt) when first asked
-        self.ts._reader = weakref.ref(self)
-
-    def _get_dt(self):
-        """Time between the first two frames (s); MDAnalysis's ``trajectory.dt``."""
-        steps = []
-        with util.anyopen(self.filename) as f:
-            for k, line in enumerate(f):
-                if k % (self.n_atoms + 9) == 1:
-                    steps.append(int(line))
-                    if len(steps) == 2:
-                        return (steps[1] - steps[0]) * self.timestep
-        raise AttributeError("one frame: no time between frames")
+        if self._frame_dt is not None:
+            self.ts.dt = self._frame_dt
 
     def _read_next_timestep(self):
         f = self._file
