@@ -12,7 +12,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[2]
 TOOLS = REPO / "tools"
 # in requirements.txt's "direct dependencies" but not a need of the package (the tests')
-TEST_ONLY = {"pytest"}
+TEST_ONLY = {"pytest", "sphinx"}    # the test suite, not the package (sphinx: test_docs.py)
 
 
 def canonical(name):
