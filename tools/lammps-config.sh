@@ -2,12 +2,26 @@
 # tools/build-intree (sourced, not run). Changing LAMMPS_CMAKE_OPTIONS gives a new build key,
 # hence a new build directory; the old one stays in the cache until removed.
 
-# Debian 13 "trixie" source package of LAMMPS (change together with a LAMMPS upgrade).
-DEB_SUITE=trixie
-DEB_VERSION=20250204+dfsg.1
-DEB_TARBALL=lammps_${DEB_VERSION}.orig.tar.xz
-DEB_TREE=lammps-4Feb2025
-LAMMPS_EXPECTED_VERSION="4 Feb 2025"
+# The LAMMPS versions this project builds from Debian's source packages, chosen by DM2_LAMMPS
+# (tools/setup --lammps VERSION sets it). The default is Debian 13 "trixie"'s (the stable
+# release: the validation report and the benchmark figures were measured with it); 4Jul2026 is
+# Debian unstable's, tested with the whole suite as well.
+DM2_LAMMPS_VERSIONS=(4Feb2025 4Jul2026)
+DM2_LAMMPS_DEFAULT=4Feb2025
+# dm2_lammps_select VERSION: sets DEB_SUITE, DEB_VERSION, DEB_TARBALL, DEB_TREE (the directory the
+# source is unpacked to) and LAMMPS_EXPECTED_VERSION (version.h); returns 1 for an unknown one.
+dm2_lammps_select() {
+  case "$1" in
+    4Feb2025)
+      DEB_SUITE=trixie DEB_VERSION=20250204+dfsg.1 DEB_TARBALL=lammps_20250204+dfsg.1.orig.tar.xz
+      DEB_TREE=lammps-4Feb2025 LAMMPS_EXPECTED_VERSION="4 Feb 2025" ;;
+    4Jul2026)
+      DEB_SUITE=unstable DEB_VERSION=20260704+dfsg DEB_TARBALL=lammps_20260704+dfsg.orig.tar.gz
+      DEB_TREE=lammps-4Jul2026 LAMMPS_EXPECTED_VERSION="4 Jul 2026" ;;
+    *) return 1 ;;
+  esac
+}
+dm2_lammps_select "$DM2_LAMMPS_DEFAULT"
 
 # The cmake options of the LAMMPS build (install prefix added by tools/setup).
 LAMMPS_CMAKE_OPTIONS=(
