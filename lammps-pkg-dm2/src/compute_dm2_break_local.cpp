@@ -33,7 +33,8 @@ ComputeDM2BreakLocal::ComputeDM2BreakLocal(LAMMPS *lmp, int narg, char **arg) :
 
 ComputeDM2BreakLocal::~ComputeDM2BreakLocal()
 {
-  if (pair && force->pair == pair) pair->record_events(0);
+  // force is null once LAMMPS deletes Force (before Modify): the pair is gone then
+  if (pair && force && force->pair == pair) pair->record_events(0);
   memory->destroy(rows);
 }
 

@@ -61,7 +61,8 @@ ComputeDM2StressAtom::ComputeDM2StressAtom(LAMMPS *lmp, int narg, char **arg) :
 
 ComputeDM2StressAtom::~ComputeDM2StressAtom()
 {
-  if (pair && force->pair == pair) pair->request_stress(0);
+  // force is null once LAMMPS deletes Force (before Modify): the pair is gone then
+  if (pair && force && force->pair == pair) pair->request_stress(0);
   memory->destroy(values);
 }
 

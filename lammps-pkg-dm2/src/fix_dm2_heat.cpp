@@ -88,8 +88,10 @@ FixDM2Heat::FixDM2Heat(LAMMPS *lmp, int narg, char **arg) :
 
 FixDM2Heat::~FixDM2Heat()
 {
-  // the pair style stops conducting when the fix goes (if it is still the same style)
-  auto *p = force->pair ? dynamic_cast<PairDM2 *>(force->pair_match("dm2", 1, 0)) : nullptr;
+  // the pair style stops conducting when the fix goes (if it is still the same style). When
+  // LAMMPS itself is deleted, Force goes before Modify (force is then a null pointer): no pair
+  auto *p = (force && force->pair) ? dynamic_cast<PairDM2 *>(force->pair_match("dm2", 1, 0))
+                                   : nullptr;
   if (p) p->request_conduction(0.0, 0);
 }
 

@@ -8,6 +8,7 @@ n = 2, rmin = 0.9 r0, rmax = 1.01 r0, C_n = 25.9 kg/s (89 m/s impact).
 import math
 import shutil
 import subprocess
+from pathlib import Path
 
 import numpy as np
 
@@ -100,3 +101,75 @@ def run_deck(lmp_exe, env, workdir, deck, variables, np_=1, timeout=900, cwd=Non
                           stderr=subprocess.STDOUT, text=True, timeout=timeout)
     assert proc.returncode == 0, f"{' '.join(cmd)} failed:\n{proc.stdout[-4000:]}"
     return proc.stdout
+
+
+# ---- examples/ and their reference logs (test_examples, test_intree) ---------------------------
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+EXAMPLE_NAMES = ("lattice", "heat", "impact")
+EXAMPLE_RTOL = 1e-8   # of the column's largest magnitude: below the last printed digit (test_examples)
+
+
+def thermo_blocks(text):
+    """The thermo output of a LAMMPS log: a list of (column names, rows of floats), one per
+    run (the lines of numbers, as many as the columns, between the header that starts with
+    'Step' and 'Loop time'; a WARNING line among them is not a row)."""
+    blocks, current = [], None
+    for line in text.splitlines():
+        words = line.split()
+        if words[:1] == ["Step"]:
+            current = (words, [])
+            blocks.append(current)
+        elif current is not None and line.startswith("Loop time"):
+            current = None
+        elif current is not None and len(words) == len(current[0]):
+            try:
+                current[1].append([float(w) for w in words])
+            except ValueError:
+                pass
+    return blocks
+
+
+def reference_log(name):
+    logs = sorted(EXAMPLES.glob(f"log.*.{name}.g++.1"))
+    assert len(logs) == 1, f"examples/ should hold one reference log of in.{name}: {logs}"
+    return logs[0]
+
+
+def check_example_log(name, text):
+    """Asserts that the thermo output of a log of examples/in.<name> is that of its reference
+    log, to EXAMPLE_RTOL of each column's largest magnitude (test_examples explains it)."""
+    got = thermo_blocks(text)
+    want = thermo_blocks(reference_log(name).read_text())
+    assert len(got) == len(want), f"in.{name}: {len(got)} runs, the reference {len(want)}"
+    for k, ((gcols, grows), (wcols, wrows)) in enumerate(zip(got, want)):
+        assert gcols == wcols, f"in.{name}, run {k + 1}: thermo columns"
+        assert len(grows) == len(wrows), f"in.{name}, run {k + 1}: number of thermo lines"
+        scale = [max(abs(row[c]) for row in wrows) for c in range(len(wcols))]
+        for grow, wrow in zip(grows, wrows):
+            bad = [(c, g, w) for c, g, w, sc in zip(wcols, grow, wrow, scale)
+                   if abs(g - w) > EXAMPLE_RTOL * sc]
+            assert not bad, f"in.{name}, run {k + 1}, step {wrow[0]:g}: {bad}"
+
+
+# every DM2 style at once, after examples/in.heat: pair, fix dm2/heat and the five computes, dumped
+EVERY_STYLE_DECK = """
+include         {heat}
+compute         s all dm2/stress/atom
+compute         e all dm2/strain/atom
+compute         a all dm2/atom
+compute         b all dm2/break/local
+compute         en all dm2/energy
+dump            d all custom 100 atoms.dump id c_s[1] c_e[1] c_a[1]
+dump            db all local 100 breaks.dump c_b[*]
+thermo_style    custom step c_en[1] f_heat
+run             200
+"""
+
+
+def run_every_style(lmp_exe, env, workdir):
+    """Runs EVERY_STYLE_DECK in workdir; asserts exit status 0 (run_deck) and the dumps."""
+    deck = workdir / "in.every_style"
+    deck.write_text(EVERY_STYLE_DECK.format(heat=EXAMPLES / "in.heat"))
+    run_deck(lmp_exe, env, workdir, deck, {}, cwd=workdir, timeout=300)
+    for name in ("atoms.dump", "breaks.dump"):
+        assert (workdir / name).is_file(), f"{name} was not written"

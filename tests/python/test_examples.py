@@ -13,41 +13,11 @@ differ in the last digits and is to be made again with that build (examples/READ
 examples print no timing column (cpu, cpuremain).
 """
 
-from pathlib import Path
-
 import pytest
 
-from dm2decks import run_deck
-
-EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
-NAMES = ("lattice", "heat", "impact")
-RTOL = 1e-8
-
-
-def thermo_blocks(text):
-    """The thermo output of a LAMMPS log: a list of (column names, rows of floats), one per
-    run (the lines of numbers, as many as the columns, between the header that starts with
-    'Step' and 'Loop time'; a WARNING line among them is not a row)."""
-    blocks, current = [], None
-    for line in text.splitlines():
-        words = line.split()
-        if words[:1] == ["Step"]:
-            current = (words, [])
-            blocks.append(current)
-        elif current is not None and line.startswith("Loop time"):
-            current = None
-        elif current is not None and len(words) == len(current[0]):
-            try:
-                current[1].append([float(w) for w in words])
-            except ValueError:
-                pass
-    return blocks
-
-
-def reference_log(name):
-    logs = sorted(EXAMPLES.glob(f"log.*.{name}.g++.1"))
-    assert len(logs) == 1, f"examples/ should hold one reference log of in.{name}: {logs}"
-    return logs[0]
+from dm2decks import EXAMPLE_NAMES as NAMES
+from dm2decks import EXAMPLES, check_example_log, reference_log, run_deck, run_every_style
+from dm2decks import thermo_blocks
 
 
 def test_every_example_has_a_reference_log_and_a_test():
@@ -62,14 +32,13 @@ def test_every_example_has_a_reference_log_and_a_test():
 def test_example_reproduces_its_reference_log(name, lmp, dm2_env, plugin_file, tmp_path):
     deck = EXAMPLES / f"in.{name}"
     run_deck(lmp, dm2_env, tmp_path, deck, {}, cwd=tmp_path, timeout=300)
-    got = thermo_blocks((tmp_path / "log.lammps").read_text())
-    want = thermo_blocks(reference_log(name).read_text())
-    assert len(got) == len(want), f"in.{name}: {len(got)} runs, the reference {len(want)}"
-    for k, ((gcols, grows), (wcols, wrows)) in enumerate(zip(got, want)):
-        assert gcols == wcols, f"in.{name}, run {k + 1}: thermo columns"
-        assert len(grows) == len(wrows), f"in.{name}, run {k + 1}: number of thermo lines"
-        scale = [max(abs(row[c]) for row in wrows) for c in range(len(wcols))]
-        for grow, wrow in zip(grows, wrows):
-            bad = [(c, g, w) for c, g, w, sc in zip(wcols, grow, wrow, scale)
-                   if abs(g - w) > RTOL * sc]
-            assert not bad, f"in.{name}, run {k + 1}, step {wrow[0]:g}: {bad}"
+    check_example_log(name, (tmp_path / "log.lammps").read_text())
+
+
+def test_every_style_exits_cleanly(lmp, dm2_env, plugin_file, tmp_path):
+    """Every DM2 style at once (pair, fix dm2/heat, the five computes, dumped), plugin loaded:
+    exit status 0 after the run too, when LAMMPS deletes its styles. Since LAMMPS 4 Jul 2026
+    plugins are no longer unloaded first: Force is deleted before Modify, and a fix or compute
+    that tells the pair style it goes must not follow the null Force (fix dm2/heat did: a
+    segmentation fault at exit, after a finished run). The in-tree twin: test_intree."""
+    run_every_style(lmp, dm2_env, tmp_path)

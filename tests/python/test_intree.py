@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from dm2decks import EXAMPLE_NAMES, EXAMPLES, check_example_log, run_deck, run_every_style
+
 pytestmark = pytest.mark.skipif(
     os.environ.get("CI") != "true" and os.environ.get("DM2_TEST_INTREE") != "1",
     reason="in-tree build is checked when CI=true or DM2_TEST_INTREE=1",
@@ -42,3 +44,24 @@ def test_intree_lmp_runs_smoke_input(intree_lmp, run_lmp, repo_root, np):
                   unset=["LAMMPS_PLUGIN_PATH"]).check()
     assert "Total wall time" in run.log
     assert "Loading plugin" not in run.log, "the in-tree lmp loaded a plugin"
+
+
+@pytest.mark.parametrize("name", EXAMPLE_NAMES)
+def test_intree_lmp_runs_the_examples_and_exits_cleanly(intree_lmp, dm2_env, tmp_path, name):
+    """The examples with the in-tree lmp: exit status 0 and the thermo output of the plugin's
+    reference log (same sources, same build options: the same numbers)."""
+    env = {k: v for k, v in dm2_env.items() if k != "LAMMPS_PLUGIN_PATH"}
+    screen = run_deck(intree_lmp, env, tmp_path, EXAMPLES / f"in.{name}", {}, cwd=tmp_path,
+                      timeout=300)
+    assert "Loading plugin" not in screen
+    check_example_log(name, (tmp_path / "log.lammps").read_text())
+
+
+
+def test_intree_lmp_exits_cleanly_with_every_dm2_style(intree_lmp, dm2_env, tmp_path):
+    """Every DM2 style at once (pair, fix dm2/heat, the five computes, dumped): exit status 0
+    after the run too, when LAMMPS deletes its styles. Force is deleted before Modify, so a fix
+    or compute that tells the pair style it goes must not follow the null Force then (fix
+    dm2/heat's destructor did: a segmentation fault at exit, after a finished run)."""
+    env = {k: v for k, v in dm2_env.items() if k != "LAMMPS_PLUGIN_PATH"}
+    run_every_style(intree_lmp, env, tmp_path)
