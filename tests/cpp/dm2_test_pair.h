@@ -57,4 +57,25 @@ inline DM2::PairState axial_pair(const DM2::Coeffs &c, const double x[2], const 
   return s;
 }
 
+// The hand-valued pair of test_dm2_contact_damping and test_dm2_damping_close: alpha = 2,
+// m = 1, n = 2, r0 = 1.5, rmin = 0.9 r0, rmax = 1.05 r0 (no damping: the tests add theirs and
+// call Coeffs::setup). fpre = alpha m n / (r0 (n - m)) = 8/3, so Eq. 5 gives
+//   r = 0.95 r0: r0 / r = 20/19, fc = (8/3) (20/19)^2 (1/19) = 3200/20577 (repulsive);
+//   r = 1.02 r0: r0 / r = 50/51, fc = (8/3) (50/51)^2 (-1/51) = -20000/397953 (tensile),
+// along the unit bond direction NH = (2, -3, 6)/7.
+constexpr double HAND_FC95 = 3200.0 / 20577.0;
+constexpr double HAND_FC102 = -20000.0 / 397953.0;
+const V3 HAND_NH = {2.0 / 7.0, -3.0 / 7.0, 6.0 / 7.0};
+inline DM2::Coeffs hand_coeffs()
+{
+  DM2::Coeffs c;
+  c.alpha = 2.0;
+  c.m = 1.0;
+  c.n = 2.0;
+  c.r0 = 1.5;
+  c.rmin = 0.9 * c.r0;
+  c.rmax = 1.05 * c.r0;
+  return c;
+}
+
 #endif

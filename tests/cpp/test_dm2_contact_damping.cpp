@@ -5,10 +5,8 @@
 // before the keyword existed). Linked pairs are the same either way. The applied force is the
 // one stored for the dissipation tally.
 //
-// Hand-computed values (alpha = 2, m = 1, n = 2, r0 = 1.5, cn = 0.7;
-// fpre = alpha m n / (r0 (n - m)) = 8/3):
-//   r = 0.95 r0: r0 / r = 20/19, Eq. 5 gives fc = (8/3) (20/19)^2 (1/19) = 3200/20577;
-//   r = 1.02 r0: r0 / r = 50/51, fc = (8/3) (50/51)^2 (-1/51) = -20000/397953.
+// Hand-computed values: the pair of dm2_test_pair.h (hand_coeffs: alpha = 2, m = 1, n = 2,
+// r0 = 1.5, its fc at 0.95 r0 and 1.02 r0), cn = 0.7.
 // Conventions (dm2_law.h): n = (x_j - x_i) / r, PairResult::f is the force on i, so f . n > 0 is
 // an attraction (i pulled towards j) and f . n < 0 a repulsion.
 
@@ -25,14 +23,13 @@ using namespace DM2;
 
 namespace {
 
-using V3 = std::array<double, 3>;
 
-const double NHV[3] = {2.0 / 7.0, -3.0 / 7.0, 6.0 / 7.0};    // |(2, -3, 6)| = 7
-const V3 NH = {NHV[0], NHV[1], NHV[2]};
+const double NHV[3] = {HAND_NH[0], HAND_NH[1], HAND_NH[2]};
+const V3 NH = HAND_NH;
 const V3 TH = {3.0 / std::sqrt(13.0), 2.0 / std::sqrt(13.0), 0.0};    // perpendicular to NH
 
-constexpr double FC95 = 3200.0 / 20577.0;       // fc at 0.95 r0 (repulsive)
-constexpr double FC102 = -20000.0 / 397953.0;   // fc at 1.02 r0 (tensile)
+constexpr double FC95 = HAND_FC95;      // fc at 0.95 r0 (repulsive)
+constexpr double FC102 = HAND_FC102;    // fc at 1.02 r0 (tensile)
 constexpr double CN = 0.7;
 constexpr double DT = 1.0e-3;
 
@@ -40,13 +37,7 @@ double dotn(const double *a) { return a[0] * NH[0] + a[1] * NH[1] + a[2] * NH[2]
 
 Coeffs coeffs(bool limited, double ct = 0.0)
 {
-  Coeffs c;
-  c.alpha = 2.0;
-  c.m = 1.0;
-  c.n = 2.0;
-  c.r0 = 1.5;
-  c.rmin = 0.9 * c.r0;
-  c.rmax = 1.05 * c.r0;
+  Coeffs c = hand_coeffs();
   c.cn = CN;
   c.ct = ct;
   c.limit_damping = limited;

@@ -1,6 +1,5 @@
 // The central damping law with cn/close (Coeffs::cn_close): c_n = cn + cn/close while the pair
-// closes (v_n < 0), cn while it opens. Hand values as in test_dm2_contact_damping.cpp
-// (alpha = 2, m = 1, n = 2, r0 = 1.5; fc(0.95 r0) = 3200/20577, fc(1.02 r0) = -20000/397953),
+// closes (v_n < 0), cn while it opens. The hand-valued pair of dm2_test_pair.h (hand_coeffs),
 // cn = 0.7, cn/close = 0.5. The inline cases of the pair loop do not handle cn/close (its flags in
 // DM2_COEFFICIENTS): a set with cn/close > 0 takes the general law, and the inline cases leave
 // the term out. Checked: both routes of the law (compute_pair, compute_pair_general), the loop
@@ -18,18 +17,13 @@ using namespace DM2;
 
 namespace {
 
-const V3 NH = {2.0 / 7.0, -3.0 / 7.0, 6.0 / 7.0};
-constexpr double FC95 = 3200.0 / 20577.0;
-constexpr double FC102 = -20000.0 / 397953.0;
+const V3 NH = HAND_NH;
+constexpr double FC95 = HAND_FC95, FC102 = HAND_FC102;
 constexpr double CN = 0.7, CNC = 0.5, DT = 1.0e-3;
 
 Coeffs coeffs(double cn, double cnc, double kt = 0.0, double ct = 0.0)
 {
-  Coeffs c;
-  c.alpha = 2.0;
-  c.r0 = 1.5;
-  c.rmin = 0.9 * c.r0;
-  c.rmax = 1.05 * c.r0;
+  Coeffs c = hand_coeffs();
   c.cn = cn;
   c.cn_close = cnc;
   c.kt = kt;

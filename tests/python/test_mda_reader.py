@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from dm2tools.copper import COPPER, element_mass
-from dm2tools.rundir import Frame, RunDir, data_file_masses, open_dump
+from dm2tools.rundir import Frame, FrameStore, RunDir, data_file_masses, open_dump
 from dm2tools.synthetic import DUMP_COLUMNS, hex_lattice, write_dump, write_run_json
 
 from test_analysis_lammps import run_tiny
@@ -170,3 +170,40 @@ def test_no_time_step_is_an_error(tmp_path):
         open_dump(path)
     u = open_dump(path, dt=1e-12)
     assert u.trajectory[1].time == 25e-12
+
+
+def test_resumed_run_mixing_dumps_with_and_without_radius(tmp_path):
+    """A run started before the dumps had a radius column and resumed after: the resume
+    appends (a second gzip member) frames with ``radius``. Both readers take every frame, with
+    the raw numbers of each (columns found per frame); ``radius`` is read where present."""
+    pos = hex_lattice(6, 4) + np.array([1.0e-3, -2.5e-4])
+    n = len(pos)
+    box = (1.0e-3, 1.0e-3 + 6e-6, -2.5e-4 - 1e-7, -2.5e-4 + 7e-6)
+
+    def frames(steps):
+        return [(s, {"x": pos[:, 0] + 1e-9 * s, "y": pos[:, 1] - 2e-10 * s, "z": np.zeros(n),
+                     "vx": np.full(n, 0.5 * s), "vy": np.full(n, -89.0), "mol": 1 + np.arange(n) % 3,
+                     "press": np.full(n, 1e6 * s), "radius": np.full(n, 5e-7)}) for s in steps]
+
+    old, new = tmp_path / "old.gz", tmp_path / "new.gz"
+    write_dump(old, frames((0, 25)), box)                                  # no radius
+    write_dump(new, frames((50, 75)), box, columns=DUMP_COLUMNS + ("radius",))
+    path = tmp_path / "dump.lammpstrj.gz"
+    path.write_bytes(old.read_bytes() + new.read_bytes())  # two gzip members, as a resume
+    write_run_json(tmp_path / "run.json", v=89.0, dt=2e-11, dump_every=25, n_steps=75,
+                   width=6e-6, y_wall=0.0, d=COPPER.d, rho0=COPPER.rho0, c0=COPPER.c0,
+                   s=COPPER.s)
+    run = RunDir(tmp_path)
+    with pytest.warns(UserWarning, match="first frame has no column.* radius"):
+        u = open_dump(path, columns=("mol", "press", "radius"))
+    check_against_text(u, path, run.params)
+    got = [(ts.data["step"], "radius" in ts.data) for ts in u.trajectory]
+    assert got == [(0, False), (25, False), (50, True), (75, True)]
+    assert np.all(u.trajectory[3].data["radius"] == 5e-7)
+    assert np.allclose(u.trajectory[2].data["press"], 5e7)
+    # the analyses' reader: every frame, the same positions as MDAnalysis's
+    store = FrameStore(path)
+    assert list(store.steps) == [0, 25, 50, 75]
+    for i, ts in enumerate(u.trajectory):
+        f = Frame.from_ts(ts, run.params)
+        assert np.array_equal(store.frame(i, run.params).pos, f.pos)

@@ -343,9 +343,10 @@ class DM2DumpReader(DumpReader):
             return [c for c in names if c not in self._parsable_columns]
         if not extra:
             return []
-        if frame == 0 and not all(c in names for c in extra):
-            warnings.warn("Some of the additional columns are not present in the file, they "
-                          "will be ignored")
+        if frame == 0 and not all(c in names for c in extra) and not getattr(self, "_warned", 0):
+            self._warned = 1                # once, not at each rewind
+            warnings.warn("Some of the additional columns are not in the first frame: they are "
+                          "read in the frames that have them (ts.data has them there only)")
         return [c for c in extra if c in names]
 
     def _read_frame(self, frame):
@@ -466,12 +467,18 @@ def open_dump(path, dt=None, columns=EXTRA_COLUMNS, params=None, data=None):
             params = None
     if dt is None and params is not None:
         dt = params.dt
-    extra = [c for c in columns if c in present]
+    # every column asked for is read in the frames that have it: a resumed run may have
+    # appended frames of more columns (radius) to those of an older deck
+    later = [c for c in columns if c not in present]
+    if later and columns is not EXTRA_COLUMNS:
+        warnings.warn(f"{path}: the first frame has no column(s) {' '.join(later)}: they are "
+                      "read in the frames that have them (ts.data has them there only)")
     with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Some of the additional columns")
         warnings.filterwarnings("ignore", message="Guessed all Masses")
         warnings.filterwarnings("ignore", message="No mass column found")
         u = mda.Universe(str(path), format="DM2DUMP", topology_format="LAMMPSDUMP",
-                         additional_columns=extra, convert_units=False, timestep=dt)
+                         additional_columns=list(columns), convert_units=False, timestep=dt)
     masses, u.dm2_mass_source = element_masses(u.atoms.ids, present, params, data)
     if masses is not None:
         u.atoms.masses = masses
