@@ -12,7 +12,9 @@
 #include "lammpsplugin.h"
 
 #include "error.h"
+#include "force.h"
 #include "lammps.h"
+#include "modify.h"
 
 #include "compute_dm2_atom.h"
 #include "compute_dm2_break_local.h"
@@ -24,6 +26,7 @@
 #include "pair_dm2.h"
 
 #include <cstring>
+#include <string>
 
 #ifndef DM2_LAMMPS_VERSION
 #error "DM2_LAMMPS_VERSION (the LAMMPS_VERSION of the headers) must be defined by the build"
@@ -73,6 +76,27 @@ const StyleEntry STYLES[] = {
      &fixlike_creator<FixDM2History>},
 };
 
+// LAMMPS up to 4 Feb 2025 keeps one plugin list per process but the style maps per instance:
+// when a second LAMMPS instance of the process (a second lammps() in Python) auto-loads the
+// plugin, the registration is ignored ("Ignoring load ... must unload existing plugin first")
+// and that instance would not know the styles (later versions restore them into each new
+// instance). The plugin stays loaded in the process (the second dlopen holds it), so the
+// creators are put into this instance's maps, as LAMMPS's own registration does.
+void add_to_instance(LAMMPS *lmp, const StyleEntry &entry)
+{
+  const std::string name = entry.name;
+  if (strcmp(entry.style, "pair") == 0) {
+    auto *map = lmp->force->pair_map;
+    if (map->find(name) == map->end()) (*map)[name] = (Force::PairCreator) entry.creator1;
+  } else if (strcmp(entry.style, "fix") == 0) {
+    auto *map = lmp->modify->fix_map;
+    if (map->find(name) == map->end()) (*map)[name] = (Modify::FixCreator) entry.creator2;
+  } else if (strcmp(entry.style, "compute") == 0) {
+    auto *map = lmp->modify->compute_map;
+    if (map->find(name) == map->end()) (*map)[name] = (Modify::ComputeCreator) entry.creator2;
+  }
+}
+
 }    // namespace
 
 extern "C" void lammpsplugin_init(void *ptr, void *handle, void *regfunc)
@@ -102,5 +126,6 @@ extern "C" void lammpsplugin_init(void *ptr, void *handle, void *regfunc)
       plugin.creator.v2 = entry.creator2;
     plugin.handle = handle;
     (*register_plugin)(&plugin, lmp);
+    add_to_instance(lmp, entry);    // a no-op when the registration took
   }
 }

@@ -1,7 +1,9 @@
-"""Several LAMMPS instances in one Python process with pair dm2: LAMMPS registers a plugin's
-styles once per process, so a second instance made while the first is open has no pair dm2
-(the control); dm2tools.lmp.new_lammps makes each instance know the DM2 styles, and both run;
-without a plugin file it refuses with a message that says why and what to do."""
+"""Several LAMMPS instances in one Python process with pair dm2. LAMMPS (4 Feb 2025) registers a
+plugin's styles once per process, so a second instance made while the first is open would have
+no pair dm2: the plugin puts its styles into each instance itself (dm2plugin.cpp), so plain
+lammps.lammps() instances all know them and run; dm2tools.lmp.new_lammps does the same for
+a LAMMPS without LAMMPS_PLUGIN_PATH, and without a plugin file it refuses with a message that
+says why and what to do."""
 
 import pytest
 
@@ -18,21 +20,34 @@ def small_run(lmp, steps=50):
     return lmp.get_thermo("pe")
 
 
-def test_a_second_plain_instance_lacks_pair_dm2(dm2_env):
-    """The LAMMPS behaviour the helper is for (auto-load from LAMMPS_PLUGIN_PATH)."""
+@pytest.mark.parametrize("close_first", ["first", "second"])
+def test_plain_instances_know_pair_dm2(dm2_env, close_first):
+    """Plain lammps.lammps() (the plugin auto-loaded from LAMMPS_PLUGIN_PATH): a second
+    instance made while the first is open knows every DM2 style and runs the same numbers;
+    closing either leaves the other working, and a third instance knows them too."""
     import lammps
 
     args = ["-nocite", "-log", "none", "-screen", "none"]
-    first = lammps.lammps(cmdargs=args)
+    a = lammps.lammps(cmdargs=args)
+    b = c = None
     try:
-        second = lammps.lammps(cmdargs=args)
-        try:
-            assert first.has_style("pair", "dm2")
-            assert not second.has_style("pair", "dm2")
-        finally:
-            second.close()
+        b = lammps.lammps(cmdargs=args)
+        for lmp in (a, b):
+            for style, name in (("pair", "dm2"), ("fix", "dm2/heat"), ("compute", "dm2/energy"),
+                                ("compute", "dm2/break/local")):
+                assert lmp.has_style(style, name), (style, name)
+        pe = small_run(a)
+        assert small_run(b) == pytest.approx(pe, rel=1e-12)
+        (a if close_first == "first" else b).close()
+        other = b if close_first == "first" else a
+        other.command("run 20")
+        c = lammps.lammps(cmdargs=args)
+        assert small_run(c) == pytest.approx(pe, rel=1e-12)
+        other.command("run 20")
     finally:
-        first.close()
+        for lmp in (a, b, c):
+            if lmp is not None:
+                lmp.close()
 
 
 @pytest.mark.parametrize("close_first", ["first", "second"])
@@ -63,13 +78,36 @@ def test_concurrent_instances_know_pair_dm2(dm2_env, close_first):
 
 
 def test_no_plugin_file_is_a_clear_error(dm2_env, tmp_path, monkeypatch):
+    """A LAMMPS started without LAMMPS_PLUGIN_PATH (no auto-load) and a plugin file that is
+    not there."""
     import lammps
 
+    monkeypatch.delenv("LAMMPS_PLUGIN_PATH", raising=False)
     args = ["-nocite", "-log", "none", "-screen", "none"]
-    first = lammps.lammps(cmdargs=args)         # holds DM2's registration in this process
+    first = lammps.lammps(cmdargs=args)
     try:
+        assert not first.has_style("pair", "dm2")
         with pytest.raises(PluginNotLoaded, match="no pair style dm2 and there is no "
                                                   "dm2plugin.so in .*nosuch.*build the plugin"):
             new_lammps(plugin=tmp_path / "nosuch" / "dm2plugin.so")
     finally:
         first.close()
+
+
+def test_new_lammps_without_plugin_path(dm2_env, repo_root, monkeypatch):
+    """Without LAMMPS_PLUGIN_PATH nothing is auto-loaded: new_lammps loads the plugin file into
+    each instance, two open at once, and both run the same numbers."""
+    import lammps
+
+    monkeypatch.delenv("LAMMPS_PLUGIN_PATH", raising=False)
+    plain = lammps.lammps(cmdargs=["-nocite", "-log", "none", "-screen", "none"])
+    a = b = None
+    try:
+        assert not plain.has_style("pair", "dm2")
+        a = new_lammps(plugin=repo_root / "build" / "dm2plugin.so")
+        b = new_lammps(plugin=repo_root / "build" / "dm2plugin.so")
+        assert small_run(a) == pytest.approx(small_run(b), rel=1e-12)
+    finally:
+        for lmp in (plain, a, b):
+            if lmp is not None:
+                lmp.close()

@@ -1,14 +1,15 @@
 """New LAMMPS instances (the LAMMPS Python module) that know the DM2 styles, one or several at a
 time in one Python process.
 
-LAMMPS loads the plugins of ``LAMMPS_PLUGIN_PATH`` into each new instance, but it keeps *one*
-list of loaded plugins per process: while an instance that loaded ``dm2plugin.so`` is open, a
-second one finds DM2's styles in that list and skips them (``plugin load`` does the same), so
-it has no ``pair dm2`` ("Unrecognized pair style 'dm2'"). :func:`new_lammps` makes an instance
-and, when it lacks ``pair dm2``, takes DM2's entries out of the process's list from this
-instance (``plugin unload``: that removes the styles from this instance and from the list
-only; the open instances keep theirs, and the library stays loaded, each load having opened
-it once more) and loads the plugin file again, which registers the styles here. If the
+LAMMPS loads the plugins of ``LAMMPS_PLUGIN_PATH`` into each new instance. LAMMPS up to 4 Feb
+2025 keeps *one* list of loaded plugins per process: while an instance that loaded
+``dm2plugin.so`` is open, a second one finds DM2's styles in that list and skips them. The
+plugin then puts its styles into that instance's style maps itself (``dm2plugin.cpp``), so a
+plain ``lammps.lammps()`` knows ``pair dm2`` however many instances are open; LAMMPS 4 Jul 2026
+restores loaded plugins into each new instance on its own.
+
+:func:`new_lammps` is for a process started without ``LAMMPS_PLUGIN_PATH``: when the new
+instance lacks ``pair dm2`` it loads the plugin file (:func:`plugin_file`) into it. If the
 instance still lacks them it raises :class:`PluginNotLoaded`, saying why and what to do.
 
     from dm2tools.lmp import new_lammps
@@ -39,12 +40,6 @@ def plugin_file():
     return built if built.is_file() else None
 
 
-def dm2_entries(lmp):
-    """DM2's (style, name) pairs in the process's list of loaded plugins."""
-    return [(style, name) for style, name in lmp.available_plugins("all")
-            if name.lower().startswith("dm2")]
-
-
 def ensure_dm2(lmp, plugin=None):
     """Make the instance ``lmp`` know the DM2 styles (see the module's text); returns it.
     ``plugin``: the plugin file (default :func:`plugin_file`). Raises :class:`PluginNotLoaded`."""
@@ -58,16 +53,12 @@ def ensure_dm2(lmp, plugin=None):
         raise PluginNotLoaded(
             f"this LAMMPS instance has no pair style dm2 and there is no {PLUGIN_NAME} in "
             f"{where}: build the plugin (tools/setup, or ninja -C build) and source env.sh")
-    for style, name in dm2_entries(lmp):
-        # registered by another open instance of this process: out of the list, from here
-        lmp.command(f"plugin unload {style} {name}")
     lmp.command(f"plugin load {path}")
     if not lmp.has_style("pair", "dm2"):
         raise PluginNotLoaded(
-            f"this LAMMPS instance has no pair style dm2 although {path} was loaded into it: "
-            "LAMMPS registers a plugin's styles once per process (another instance that "
-            "loaded it is open). Close the other lammps instances first (lmp.close()), or "
-            "make this one in another process (multiprocessing, subprocess)")
+            f"this LAMMPS instance has no pair style dm2 although {path} was loaded into it "
+            f"(LAMMPS {lmp.version()}, loaded plugins: {lmp.available_plugins('all')}): is "
+            "it a DM2 plugin built from this repository (ninja -C build)?")
     return lmp
 
 
