@@ -5,10 +5,15 @@ lammps.lammps() instances all know them and run; dm2tools.lmp.new_lammps does th
 a LAMMPS without LAMMPS_PLUGIN_PATH, and without a plugin file it refuses with a message that
 says why and what to do."""
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import pytest
 
 from dm2decks import hex_lattice
-from dm2tools.lmp import PluginNotLoaded, new_lammps
+from dm2tools.lmp import new_lammps
 
 
 def small_run(lmp, steps=50):
@@ -77,37 +82,47 @@ def test_concurrent_instances_know_pair_dm2(dm2_env, close_first):
                 lmp.close()
 
 
-def test_no_plugin_file_is_a_clear_error(dm2_env, tmp_path, monkeypatch):
+# Without LAMMPS_PLUGIN_PATH, in a fresh process: LAMMPS 4 Jul 2026 restores the plugins an
+# earlier instance of the process loaded (other tests) into each new instance
+NO_PLUGIN_PATH = """
+import sys
+import pytest
+from dm2tools.lmp import PluginNotLoaded, new_lammps
+from test_lammps_instances import small_run
+import lammps
+
+plain = lammps.lammps(cmdargs=["-nocite", "-log", "none", "-screen", "none"])
+assert not plain.has_style("pair", "dm2"), "auto-loaded without LAMMPS_PLUGIN_PATH"
+if sys.argv[1] == "missing":
+    with pytest.raises(PluginNotLoaded, match="no pair style dm2 and there is no "
+                                              "dm2plugin.so in .*nosuch.*build the plugin"):
+        new_lammps(plugin=sys.argv[2] + "/nosuch/dm2plugin.so")
+else:
+    a = new_lammps(plugin=sys.argv[2])
+    b = new_lammps(plugin=sys.argv[2])
+    pa, pb = small_run(a), small_run(b)
+    assert pa == pytest.approx(pb, rel=1e-12), (pa, pb)
+    a.close(); b.close()
+plain.close()
+print("ok")
+"""
+
+
+def no_plugin_path(dm2_env, *args):
+    env = {k: v for k, v in dm2_env.items() if k != "LAMMPS_PLUGIN_PATH"}
+    env["PYTHONPATH"] = os.pathsep.join([str(Path(__file__).parent), env.get("PYTHONPATH", "")])
+    proc = subprocess.run([sys.executable, "-c", NO_PLUGIN_PATH, *map(str, args)], env=env,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0 and proc.stdout.split()[-1:] == ["ok"], proc.stderr[-3000:]
+
+
+def test_no_plugin_file_is_a_clear_error(dm2_env, tmp_path):
     """A LAMMPS started without LAMMPS_PLUGIN_PATH (no auto-load) and a plugin file that is
-    not there."""
-    import lammps
-
-    monkeypatch.delenv("LAMMPS_PLUGIN_PATH", raising=False)
-    args = ["-nocite", "-log", "none", "-screen", "none"]
-    first = lammps.lammps(cmdargs=args)
-    try:
-        assert not first.has_style("pair", "dm2")
-        with pytest.raises(PluginNotLoaded, match="no pair style dm2 and there is no "
-                                                  "dm2plugin.so in .*nosuch.*build the plugin"):
-            new_lammps(plugin=tmp_path / "nosuch" / "dm2plugin.so")
-    finally:
-        first.close()
+    not there: PluginNotLoaded says why and what to do."""
+    no_plugin_path(dm2_env, "missing", tmp_path)
 
 
-def test_new_lammps_without_plugin_path(dm2_env, repo_root, monkeypatch):
+def test_new_lammps_without_plugin_path(dm2_env, repo_root):
     """Without LAMMPS_PLUGIN_PATH nothing is auto-loaded: new_lammps loads the plugin file into
     each instance, two open at once, and both run the same numbers."""
-    import lammps
-
-    monkeypatch.delenv("LAMMPS_PLUGIN_PATH", raising=False)
-    plain = lammps.lammps(cmdargs=["-nocite", "-log", "none", "-screen", "none"])
-    a = b = None
-    try:
-        assert not plain.has_style("pair", "dm2")
-        a = new_lammps(plugin=repo_root / "build" / "dm2plugin.so")
-        b = new_lammps(plugin=repo_root / "build" / "dm2plugin.so")
-        assert small_run(a) == pytest.approx(small_run(b), rel=1e-12)
-    finally:
-        for lmp in (plain, a, b):
-            if lmp is not None:
-                lmp.close()
+    no_plugin_path(dm2_env, "load", repo_root / "build" / "dm2plugin.so")

@@ -9,6 +9,7 @@
 
 import re
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -95,12 +96,25 @@ def test_python_module_autoloads_plugin(make_lammps, dm2_env):
     assert lmp.version() == int(time.strftime("%Y%m%d", want))
 
 
-def test_python_module_explicit_load(make_lammps, plugin_file, monkeypatch):
-    monkeypatch.delenv("LAMMPS_PLUGIN_PATH")
-    lmp = make_lammps()
-    assert not lmp.has_style("pair", "dm2")
-    lmp.command(f"plugin load {plugin_file}")
-    assert lmp.has_style("pair", "dm2")
+EXPLICIT_LOAD = """
+import sys, lammps
+lmp = lammps.lammps(cmdargs=["-nocite", "-log", "none", "-screen", "none"])
+print(lmp.has_style("pair", "dm2"))
+lmp.command("plugin load " + sys.argv[1])
+print(lmp.has_style("pair", "dm2"))
+lmp.close()
+"""
+
+
+def test_python_module_explicit_load(dm2_env, plugin_file):
+    """Without LAMMPS_PLUGIN_PATH, in a fresh process (LAMMPS 4 Jul 2026 restores the plugins
+    an earlier instance of the process loaded into each new one): no pair dm2 until `plugin
+    load`."""
+    env = {k: v for k, v in dm2_env.items() if k != "LAMMPS_PLUGIN_PATH"}
+    proc = subprocess.run([sys.executable, "-c", EXPLICIT_LOAD, str(plugin_file)], env=env,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["False", "True"]
 
 
 def test_python_module_is_this_build(dm2_env):
