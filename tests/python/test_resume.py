@@ -17,10 +17,12 @@ series differs by ~1e-6 and the dumps in their 5th digit: the tolerances below c
 
 import gzip
 import json
+import re
 import shutil
 import signal
 import subprocess
 import time
+import zlib
 
 import numpy as np
 import pytest
@@ -66,18 +68,48 @@ def run(repo_root, dm2_env, cmd, ok=True):
     return proc
 
 
+def _gz_text(path):
+    """The text of a gzip file being written (what of it decompresses so far)."""
+    d = zlib.decompressobj(wbits=31)
+    try:
+        return d.decompress(path.read_bytes()).decode(errors="replace")
+    except (OSError, zlib.error):
+        return ""
+
+
+def _last_int(pattern, text):
+    found = re.findall(pattern, text, re.M)
+    return int(found[-1]) if found else -1
+
+
+def outputs_reach(out, step):
+    """What runfolder.sh asks of a checkpoint to resume from, from the test's side: listed in
+    checkpoints.txt, and in the dump, energy.txt, fs_grains.txt and breaks.dump a later frame,
+    row or block begun than that of ``step`` (so that one is whole; the dump goes through a gzip
+    pipe, whose buffer a kill -9 loses)."""
+    try:
+        listed = str(step) in (out / "checkpoints.txt").read_text().split()
+        energy = _last_int(r"^(\d+)\s", (out / "energy.txt").read_text())
+        fs = _last_int(r"^(\d+) \d+ \d+\s*$", (out / "fs_grains.txt").read_text())
+        breaks = _last_int(r"^ITEM: TIMESTEP\n(\d+)", (out / "breaks.dump").read_text())
+    except OSError:
+        return False
+    frames = _last_int(r"^ITEM: TIMESTEP\n(\d+)", _gz_text(out / "dump.lammpstrj.gz"))
+    return listed and min(frames, energy, fs, breaks) > step
+
+
 def run_killed(repo_root, dm2_env, cmd, out, after_step):
-    """Start cmd, kill -9 its process group once the checkpoint of after_step exists."""
+    """Start cmd, kill -9 its process group once it can be resumed from the checkpoint of
+    after_step (outputs_reach: a fixed wait after the checkpoint file appeared lost the race
+    on a loaded machine, and the resume went back to the checkpoint before)."""
     proc = subprocess.Popen(cmd, cwd=repo_root / "inputs", env=dm2_env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
-    ckpt = out / f"checkpoint.{after_step}.restart"
     t0 = time.time()
-    while not ckpt.is_file():
-        assert proc.poll() is None, "the run ended before its checkpoint"
-        assert time.time() - t0 < 600, "no checkpoint after 600 s"
-        time.sleep(0.02)
-    time.sleep(0.3)
+    while not outputs_reach(out, after_step):
+        assert proc.poll() is None, "the run ended before its outputs reached the checkpoint"
+        assert time.time() - t0 < 600, f"no resumable checkpoint {after_step} after 600 s"
+        time.sleep(0.05)
     kill9(proc, out)
     assert not (out / "complete.json").exists(), "the run completed before it was killed"
 
