@@ -5,6 +5,8 @@
     dm2 campaign --seeds 5 --seed0 12345 --velocities 89 175 250 --np 2 --out docs/validation
                                                      LAMMPS runs in out/campaign/, analyses,
                                                      the validation report in --out
+                 ... --np 1 --jobs auto              as many runs at once as cores // --np
+                 ... --slurm DIR [--submit]          Slurm job arrays and the report job
     dm2 front | stress | freesurface | vortices | distributions | ejecta RUN
                                                      one analysis, its summary and figures
     dm2 movie RUN [--out FILE] [--every N] [--fps F] the velocity field over time (mp4, GIF)
@@ -82,6 +84,30 @@ def cmd_report(args):
     return 0
 
 
+SLURM_ONLY = ("submit", "partition", "time", "account", "ntasks_per_run", "sbatch_extra",
+              "launcher")
+
+
+def campaign_arguments(args, ap_error):
+    """The checks of ``dm2 campaign``'s options that argparse cannot make alone; each error
+    names the option and what it allows (``ap_error``: the parser's error, exit 2)."""
+    if not args.slurm:
+        given = [f"--{n.replace('_', '-')}" for n in SLURM_ONLY
+                 if getattr(args, n) not in (None, False)]
+        if given:
+            ap_error(f"{', '.join(given)}: only with --slurm DIR (the Slurm scripts' options)")
+    else:
+        if args.jobs == "auto":
+            ap_error("argument --jobs: 'auto' counts this machine's cores; with --slurm give "
+                     "a number (the most array tasks at once) or leave it out (no limit)")
+        if args.report_only:
+            ap_error("--report-only and --slurm exclude each other (the Slurm report job is "
+                     "dm2 campaign --report-only)")
+    if args.report_only and args.no_analyze:
+        ap_error("--report-only and --no-analyze exclude each other (--report-only runs no "
+                 "LAMMPS and only analyses)")
+
+
 def cmd_campaign(args):
     from .campaign import ImpactDeck, repo_root, run_campaign
 
@@ -90,11 +116,50 @@ def cmd_campaign(args):
     runs = Path(args.runs) if args.runs else root / "out" / "campaign"
     report = Path(args.out).resolve() if args.out else None
     seeds = list(range(args.seed0, args.seed0 + args.seeds))
+    if args.slurm:
+        return slurm_campaign(args, root, deck, runs.resolve(), report, seeds)
     run_campaign(deck, args.velocities, seeds, runs.resolve(), np=args.np, lmp=args.lmp,
                  mpirun=args.mpirun, dry_run=args.dry_run, force=args.force,
                  analyze=not args.no_analyze, verbose=not args.quiet, report_dir=report,
                  command=getattr(args, "command_line", None), reuse=args.reuse_analysis,
-                 partial=args.partial)
+                 partial=args.partial, jobs=args.jobs or 1, run=not args.report_only)
+    return 0
+
+
+def slurm_campaign(args, root, deck, runs, report, seeds):
+    """``dm2 campaign --slurm DIR``: the scripts of :mod:`dm2tools.slurm` for the runs to do,
+    submitted with ``--submit`` or their sbatch commands printed."""
+    from . import slurm
+    from .campaign import plan
+
+    planned = plan(deck, args.velocities, seeds, runs, args.np, args.lmp, args.mpirun,
+                   args.force)
+    report = report or runs / "report"
+    report_cmd = None
+    if not args.no_analyze:
+        report_cmd = ["dm2", "campaign", "--report-only", "--velocities",
+                      *[f"{v:g}" for v in args.velocities], "--seeds", str(args.seeds),
+                      "--seed0", str(args.seed0), "--runs", str(runs), "--out", str(report),
+                      "--deck", str(deck.path), "--quiet"]
+        report_cmd += ["--reuse-analysis"] if args.reuse_analysis else []
+        report_cmd += ["--partial"] if args.partial else []
+    options = slurm.SlurmOptions(
+        ntasks=args.ntasks_per_run or args.np, launcher=args.launcher or "srun",
+        partition=args.partition, time=args.time, account=args.account,
+        extra=slurm.extra_lines(args.sbatch_extra or ""), throttle=args.jobs,
+        lmp=args.lmp, mpirun=args.mpirun)
+    made = slurm.write_campaign(deck, planned, Path(args.slurm), options, env_sh=root / "env.sh",
+                                report_cmd=report_cmd, force=args.force,
+                                command=getattr(args, "command_line", None),
+                                dry_run=args.dry_run)
+    if args.dry_run:
+        return 0
+    if args.submit:
+        slurm.submit(made)
+    else:
+        print("[campaign] to submit (or: bash " + str(made.folder / "submit.sh") + "):")
+        for line in made.submit_lines():
+            print("  " + line)
     return 0
 
 
@@ -125,6 +190,42 @@ def cmd_single(args):
 def cmd_calibrate(args, rest):
     from . import calibrate
     return calibrate.main(rest)
+
+
+def positive_int(text):
+    """argparse type: an integer >= 1."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {n}")
+    return n
+
+
+def jobs_value(text):
+    """argparse type of ``--jobs``: a positive integer or ``auto``."""
+    if text == "auto":
+        return "auto"
+    try:
+        n = int(text)
+    except ValueError:
+        n = None
+    if n is None or n < 1:
+        raise argparse.ArgumentTypeError(
+            f"must be a positive integer (runs at once) or 'auto' (the usable cores // --np), "
+            f"got {text!r}")
+    return n
+
+
+def slurm_time(text):
+    """argparse type of ``--time``: one of Slurm's time formats (minutes, MM:SS, HH:MM:SS,
+    D-HH, D-HH:MM, D-HH:MM:SS)."""
+    from .slurm import check_time
+    try:
+        return check_time(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def build_parser():
@@ -188,17 +289,26 @@ def build_parser():
 
     p = sub.add_parser("campaign", help="seeds x velocities with LAMMPS, then one report",
                        description="Run inputs/impact.in for every velocity and seed (from "
-                                   "inputs/, on --np MPI ranks, one run at a time, into "
+                                   "inputs/, on --np MPI ranks, --jobs runs at once, into "
                                    "<runs>/v<V>_s<seed>/; runs with complete.json are "
                                    "skipped, incomplete ones resumed from their checkpoints "
-                                   "or run again), "
+                                   "or run again; the runs of a seed whose specimen is missing "
+                                   "wait for the first of them, which builds it), "
                                    "analyse them and write the validation report (report.md, "
-                                   "metrics.json, figures/) into --out.")
+                                   "metrics.json, figures/) into --out. With --slurm DIR: "
+                                   "Slurm job arrays of the same runs and a report job "
+                                   "instead, written into DIR (and submitted with --submit).")
     p.add_argument("--seeds", type=int, default=3, help="number of seeds (default 3)")
     p.add_argument("--seed0", type=int, default=1, help="first seed (default 1)")
     p.add_argument("--velocities", type=float, nargs="+", default=[89.0, 175.0, 250.0],
                    help="impact velocities, m/s (default 89 175 250)")
-    p.add_argument("--np", type=int, default=1, help="MPI ranks per run (default 1)")
+    p.add_argument("--np", type=positive_int, default=1,
+                   help="MPI ranks per run (default 1)")
+    p.add_argument("--jobs", type=jobs_value, default=None,
+                   help="runs at once, each on --np ranks (default 1, one after the other); "
+                        "'auto': the usable cores // --np. A failed run does not stop the "
+                        "others. With --slurm: the most array tasks running at once (default "
+                        "no limit)")
     p.add_argument("--out", help="folder of the validation report, e.g. docs/validation "
                                  "(default <runs>/report)")
     p.add_argument("--runs", help="folder of the LAMMPS runs (default out/campaign)")
@@ -209,12 +319,38 @@ def build_parser():
                                   "-var v, -var seed and -var out")
     p.add_argument("--lmp", default="lmp", help="LAMMPS executable (default lmp on PATH)")
     p.add_argument("--mpirun", default="mpirun", help="MPI launcher (default mpirun)")
-    p.add_argument("--dry-run", action="store_true", help="print the commands, run nothing")
+    p.add_argument("--dry-run", action="store_true", help="print the commands, run nothing "
+                                                          "(with --slurm: write nothing)")
     p.add_argument("--force", action="store_true", help="run again runs already complete")
     p.add_argument("--no-analyze", action="store_true", help="only run LAMMPS")
+    p.add_argument("--report-only", action="store_true",
+                   help="run no LAMMPS: analyse the runs, which must be complete, and write "
+                        "the report (what the Slurm report job does)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    g = p.add_argument_group("Slurm", "with --slurm DIR: DIR/builders.sh (a job array of the "
+                             "first run of each seed whose specimen is missing: it builds it), "
+                             "DIR/runs.sh (a job array of the other runs, after builders.sh), "
+                             "DIR/report.sh (dm2 campaign --report-only, after both), their "
+                             "table DIR/runs.tsv and DIR/submit.sh")
+    g.add_argument("--slurm", metavar="DIR", help="write the Slurm scripts into DIR (created), "
+                                                  "run nothing here")
+    g.add_argument("--submit", action="store_true",
+                   help="submit them (sbatch --parsable, each after the jobs it needs) and "
+                        "print the job IDs; without it the sbatch commands are printed")
+    g.add_argument("--partition", help="#SBATCH --partition")
+    g.add_argument("--time", type=slurm_time, help="#SBATCH --time of every job, e.g. "
+                                                    "01:30:00 (Slurm's formats)")
+    g.add_argument("--account", help="#SBATCH --account")
+    g.add_argument("--ntasks-per-run", type=positive_int, metavar="N",
+                   help="MPI ranks of each run (#SBATCH --ntasks; default --np)")
+    g.add_argument("--launcher", choices=("srun", "mpirun"),
+                   help="how a task starts its ranks: srun -n N (default) or --mpirun -np N")
+    g.add_argument("--sbatch-extra", metavar="'OPTIONS'",
+                   help="more sbatch options for every script, one #SBATCH line each, e.g. "
+                        "'--qos=long --mem-per-cpu=2G'")
     partial(p)
-    p.set_defaults(func=cmd_campaign)
+    p.set_defaults(func=cmd_campaign, check=lambda args, error=p.error:
+                   campaign_arguments(args, error))
 
     for name in registry.frame_analyses():
         spec = registry.get(name)
@@ -250,6 +386,8 @@ def main(argv=None):
     if not getattr(args, "func", None):
         ap.print_help()
         return 2
+    if getattr(args, "check", None):
+        args.check(args)
     args.command_line = command_line(argv)
     try:
         return args.func(args)
