@@ -208,7 +208,8 @@ def test_analyze_out_takes_the_figures_too(dm2, tmp_path):
     assert f"[dm2] report: {out / 'report.md'}" in proc.stdout
     phases = [m.group(2) for m in map(PHASE_LINE.match, proc.stderr.splitlines()) if m]
     for start in ("checked 1 run folder", "checked the run folder", "read the dump (",
-                  "the analyses over the frames (", "the metrics",
+                  "the analyses over the frames (", "the vortices results",
+                  "the freesurface results", "the metrics",
                   f"wrote {out / 'analysis' / 'metrics.json'}",
                   f"drew {len(pngs)} figures in {out / 'analysis'}", f"the report in {out}"):
         assert any(p.startswith(start) for p in phases), (start, proc.stderr[-3000:])

@@ -209,3 +209,15 @@ def test_location_of_a_vortex_over_many_small_grains():
     mol = 1 + np.floor((ang + np.pi) / (np.pi / 4)).astype(int) % 8
     assert vortex_location(pos, mol, (20e-6, 20e-6), 10e-6, WIDTH) == 8
     assert vortex_location(pos, np.ones(len(pos), int), (20e-6, 20e-6), 10e-6, WIDTH) == 1
+
+
+def test_the_wait_for_the_vortex_fits_reports_progress(vortex_run):
+    """While the results wait for the worker processes, a line to on_progress every
+    progress_every seconds (0 here: one per frame), counting the frames; the same vortices."""
+    run = RunDir(vortex_run)
+    lines = []
+    va = Vortices(run.frames, run.params, run.reference, workers=2)
+    va.on_progress, va.progress_every = lines.append, 0.0
+    va.run()
+    assert lines == [f"the vortex search: {k} of 10 frames" for k in range(1, 11)]
+    assert list(va.results.count) == [0, 0, 1, 1, 2, 2, 1, 0, 0, 0]

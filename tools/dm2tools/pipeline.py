@@ -137,7 +137,13 @@ def analyze_run(path, names=None, verbose=False, partial=False, check=None, prog
         early = [a.prefetch for a in ctx.analyses.values() if hasattr(a, "prefetch")]
         store.load(on_frame=(lambda i: [start(i) for start in early]) if early else None)
     with progress.phase(label, f"the analyses over the frames ({', '.join(names)})"):
-        run_frames(list(ctx.analyses.values()), store, run.params, verbose=verbose)
+        run_frames(list(ctx.analyses.values()), store, run.params, verbose=verbose,
+                   conclude=False)
+    for name, analysis in ctx.analyses.items():      # each one's results (the vortex fits)
+        if progress.enabled:
+            analysis.on_progress = lambda text: progress.line(label, text)
+        with progress.phase(label, f"the {name} results"):
+            analysis._conclude()
     with progress.phase(label, "the metrics"):
         metrics = run_metrics(ctx)
     metrics["partial"] = bool(check.problems)

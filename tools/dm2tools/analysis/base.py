@@ -129,11 +129,12 @@ def _frames_of(source, params, frames):
                           for ts in trajectory[frames])
 
 
-def run_frames(analyses, source, params, verbose=False, frames=slice(None)):
+def run_frames(analyses, source, params, verbose=False, frames=slice(None), conclude=True):
     """Run :class:`Dm2Analysis` objects over the frames of a Universe or a :class:`FrameStore`
     in one pass: each analysis's ``_prepare``, then per frame ``_single_frame`` with
     ``frame_index`` set and ``frame()`` giving that frame (built once for all the analyses),
-    then ``_conclude``. ``frames``: a slice of the dump's frames (default all)."""
+    then ``_conclude`` (``conclude=False``: not; the caller concludes each, e.g. to time it).
+    ``frames``: a slice of the dump's frames (default all)."""
     n, items = _frames_of(source, params, frames)
     for a in analyses:
         a.n_frames = n
@@ -154,6 +155,7 @@ def run_frames(analyses, source, params, verbose=False, frames=slice(None)):
     finally:
         for a in analyses:
             a.current_frame = None
-    for a in analyses:
-        a._conclude()
+    if conclude:
+        for a in analyses:
+            a._conclude()
     return analyses

@@ -45,6 +45,7 @@ Method:
 
 import multiprocessing
 import os
+import time as _time
 import warnings
 from concurrent.futures import ProcessPoolExecutor
 
@@ -778,10 +779,18 @@ class Vortices(Dm2Analysis):
         self._pending.append((i, frame.time, job))
 
     def _collect(self):
-        """The found vortices of every frame, in frame order (waits for the workers)."""
+        """The found vortices of every frame, in frame order (waits for the workers; a line to
+        ``on_progress``, if set, every ``progress_every`` s of waiting)."""
+        report = getattr(self, "on_progress", None)
+        every = getattr(self, "progress_every", 10.0)
+        last = _time.perf_counter()
         try:
-            for i, time, job in self._pending:
+            n = len(self._pending)
+            for k, (i, time, job) in enumerate(self._pending):
                 found = job if isinstance(job, list) else job.result()
+                if report is not None and _time.perf_counter() - last >= every:
+                    report(f"the vortex search: {k + 1} of {n} frames")
+                    last = _time.perf_counter()
                 for vx in found:
                     vx["frame"] = i
                     vx["time"] = time
