@@ -103,7 +103,8 @@ struct Coeffs {
   double xpeak = 0.0;        // r/r0 of the largest tensile force
   double kn = 0.0;           // U''(r0) = alpha m n / r0^2
   bool m1n2 = false;         // integer-power fast path m = 1, n = 2
-  double rfast = 0.0;        // links up to here stay elastic: min(rmax, rs), rmax if tmelt > 0
+  double rfast = 0.0;        // links of effective length up to here stay elastic: min(rmax, rs),
+                             // rmax if tmelt > 0
   bool central_only = false;    // no tangential force (kt = ct = mu = 0): the paper's runs
   int loop_case = LOOP_GENERAL;
   // the inline cases take pairs beyond this distance: rmin, or the distance of the

@@ -381,8 +381,9 @@ template <bool P> struct InlineResult {
   double ediss;              // energy dissipated in the step
 };
 
-// LOOP_CENTRAL: no tangential force; linked with rmin < r <= min(rmax, rs), no plastic
-// stretch and below the yield force, or an unlinked contact with rmin < r <= r0. The
+// LOOP_CENTRAL: no tangential force; linked with rmin < r <= rmax, its effective length
+// r - plastic stretch <= rfast and below the yield force, or an unlinked contact with
+// rmin < r <= r0. The
 // normal relative velocity does not depend on spin (w x n is normal to n): dv . n.
 // temperature_of_pair() is called only for a temperature-dependent yield force.
 // del = x_j - x_i, r = |del|, rinv = 1/r
@@ -393,10 +394,14 @@ DM2_INLINE bool central_case(const Coeffs &c, bool linked, const Vec<S::planar> 
                              InlineResult<S::planar> &out)
 {
   using V = Vec<S::planar>;
-  // the tensile force grows up to rs <= xpeak r0: below the 0 K yield force up to rfast
+  // the tensile force grows up to rs <= xpeak r0: below the 0 K yield force up to rfast.
+  // A link stretched plastically acts at its effective length r - plastic stretch (which
+  // stays below rfast) and breaks at r > rmax; an unlinked pair has no plastic stretch
   const double rhi = linked ? c.rfast : c.r0;
-  if (!((r > c.rmin_inline) & (r <= rhi) & (hist[S::plastic_stretch] == 0.0))) return false;
-  const double q = c.r0 * rinv;
+  const double stretch = linked ? hist[S::plastic_stretch] : 0.0;
+  const double reff = r - stretch;
+  if (!((r > c.rmin_inline) & (reff <= rhi) & (r <= c.rmax))) return false;
+  const double q = stretch == 0.0 ? c.r0 * rinv : c.r0 * (1.0 / reff);
   const double f_central = force_m1n2(c, q);
   if (linked && !below_yield(c, f_central, temperature_of_pair)) return false;
   // (n = del / r is not formed: dv . del runs beside the root and the division of 1/r, and
@@ -414,7 +419,7 @@ DM2_INLINE bool central_case(const Coeffs &c, bool linked, const Vec<S::planar> 
 }
 
 // LOOP_LINK: a link of the full model (shear spring, tangential damping) that stays elastic:
-// rmin < r <= min(rmax, rs), no plastic stretch, below the yield force and the spring below
+// rmin < r <= rmax, r - plastic stretch <= rfast, below the yield force and the spring below
 // its yield strain after this step's increment. The history is written only once the pair
 // is known to stay in this state.
 template <class S, class PairTemperature>
@@ -426,7 +431,9 @@ DM2_INLINE bool link_case(const Coeffs &c, const Vec<S::planar> &del, double r, 
 {
   static_assert(!S::central, "the link case needs a layout with the tangential spring");
   using V = Vec<S::planar>;
-  if (!((r > c.rmin_inline) & (r <= c.rfast) & (hist[S::plastic_stretch] == 0.0))) return false;
+  const double stretch = hist[S::plastic_stretch];    // (see central_case)
+  const double reff = r - stretch;
+  if (!((r > c.rmin_inline) & (reff <= c.rfast) & (r <= c.rmax))) return false;
   const V n = rinv * del;
   const double qi = contact_arm(r, radi, radj);
   const double qj = r - qi;
@@ -435,7 +442,7 @@ DM2_INLINE bool link_case(const Coeffs &c, const Vec<S::planar> &del, double r, 
   const V vt = vs - vn * n;
   const V t = rotate_spring(V::load(hist + S::spring), n) + dt * vt;
   const double lim = c.gammay * r;
-  const double q = c.r0 * rinv;
+  const double q = stretch == 0.0 ? c.r0 * rinv : c.r0 * (1.0 / reff);
   const double f_central = force_m1n2(c, q);
   const double t2 = dot(t, t);
   if (!((c.gammay < 0.0 || t2 <= lim * lim) && below_yield(c, f_central, temperature_of_pair)))

@@ -155,7 +155,9 @@ void compute_pair(const Coeffs &c, const PairState &s, double *hist, PairResult 
                                    [&] { return s.temp; }, hist, res)) {
       res.f.store(out.f);
       for (int k = 0; k < 3; ++k) out.ti[k] = out.tj[k] = 0.0;
-      out.fcentral = force_m1n2(c, c.r0 * res.rinv);
+      // (a link's plastic stretch is kept by the inline case: its effective length)
+      out.fcentral = linked && hist[H_DPL] != 0.0 ? central_force(c, s.r - hist[H_DPL])
+                                                   : force_m1n2(c, c.r0 * res.rinv);
       out.epot = res.epot;
       out.ediss = res.ediss;
       out.event = EV_NONE;

@@ -20,12 +20,15 @@ from dm2decks import D, hex_lattice, read_dump, temperature_for_vrms
 SEED = 1234577
 FULL = "ct 5.0 kt 5.0e10 gammay 0.002 gammares 0.01 mu 0.3"
 SHEAR = "kt 5.0e10 gammay 0.002 gammares 0.01"    # shear resistance, no tangential damping
+# the paper's model with the tension yield: links stretch plastically on the plateau and then
+# carry their plastic stretch in the inline case (as the compacted specimens' links do)
+YIELD = "rs 1.008e-6 tmelt 1356"
 DUMP = ("write_dump all custom {f} id x y z omegax omegay omegaz c_pT "
         "modify sort id format float %.17g\n")
 
 
 def deck(model, dim, fastpath, dump):
-    extra = {"paper": "", "full": FULL, "shear": SHEAR}[model]
+    extra = {"paper": "", "full": FULL, "shear": SHEAR, "yield": YIELD, "full+yield": FULL + " " + YIELD}[model]
     if dim == 3:
         extra = extra.replace("ct 5.0", f"ct {5.0 * D}").replace("kt 5.0e10", f"kt {5.0e10 * D}")
     head = hex_lattice(8 if dim == 3 else 16, 5 if dim == 3 else 10, extra_coeff=extra, dim=dim)
@@ -47,7 +50,8 @@ def last_thermo(log):
     return [float(x) for x in block[-1].split()]
 
 
-@pytest.mark.parametrize("model,dim", [("paper", 2), ("full", 2), ("shear", 2), ("full", 3)])
+@pytest.mark.parametrize("model,dim", [("paper", 2), ("full", 2), ("shear", 2), ("full", 3),
+                                       ("yield", 2), ("full+yield", 2)])
 def test_inline_loop_equals_general_law(run_lmp, tmp_path, model, dim):
     fast, slow = tmp_path / "fast.dump", tmp_path / "slow.dump"
     run_f = run_lmp(deck(model, dim, "yes", fast)).check()
@@ -65,8 +69,15 @@ def test_inline_loop_equals_general_law(run_lmp, tmp_path, model, dim):
     # the run exercised transitions, not only the inline states
     assert ts[2] > 0, "no link broke"
     assert np.max(b[:, 7]) > 300.0 + 1.0e-3, "no heat"
-    if model != "paper":
+    if model not in ("paper", "yield"):
         assert np.max(np.abs(b[:, 4:7])) > 0, "no spin"
+    if "yield" in model:
+        # the links yielded: the plateau dissipates, so the run without the yield differs, by
+        # far more than the 1e-10 the two paths may (measured: 5e-4 full, more without shear)
+        plain = run_lmp(deck(model.replace("yield", "").rstrip("+") or "paper", dim, "no",
+                             tmp_path / "plain.dump")).check()
+        tp = last_thermo(plain.log)
+        assert abs(tp[1] - ts[1]) > 1.0e-6 * abs(ts[1]), "no link yielded"
 
 
 def test_fastpath_keyword_is_checked(run_lmp):
