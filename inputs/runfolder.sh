@@ -1,6 +1,7 @@
 #!/bin/sh
 # runfolder.sh — the run folder of a deck (impact.in): its guard, its checkpoints, its resume.
-# Called by the decks through LAMMPS' shell command (on rank 0); POSIX sh, awk and gzip only.
+# Called by the decks through LAMMPS' shell command (on rank 0); POSIX sh, awk and gzip, and
+# python3 for a binary dump (dump.bin: its frames are found by ../tools/dm2tools/lammpsbin.py).
 #
 #   sh runfolder.sh guard OUT RESUME OVERWRITE   decide how a run may use OUT: writes the word
 #                                                fresh, resume or error to OUT/.runfolder and
@@ -93,15 +94,51 @@ rows_last() {
   awk 'BEGIN { s = -1 } /^#/ { next } NF > 0 { s = $1 + 0 } END { print s }'
 }
 
+# the binary dumps' frame reader (standard-library python): beside this script or in the
+# project's tools
+lammpsbin() {
+  here=$(dirname "$0")
+  for f in "$here/lammpsbin.py" "$here/../tools/dm2tools/lammpsbin.py"; do
+    [ -f "$f" ] && { python3 "$f" "$@"; return; }
+  done
+  echo "runfolder: lammpsbin.py not found beside $0 or in $here/../tools/dm2tools (needed for a binary dump)" >&2
+  return 1
+}
+
+# the run's dump: binary (dump.bin) or gzipped text (dump.lammpstrj.gz), and its segment
+dump_of() {
+  if [ -f "$out/dump.bin" ] || [ -f "$out/dump.part.bin" ]; then
+    dump="$out/dump.bin"; part="$out/dump.part.bin"
+  else
+    dump="$out/dump.lammpstrj.gz"; part="$out/dump.part.lammpstrj.gz"
+  fi
+}
+
+# the steps of the whole frames of the dump file $1
+dump_steps() {
+  case $1 in
+    *.bin) lammpsbin steps "$1" ;;
+    *) gzip -dc "$1" 2>/dev/null | frame_steps ;;
+  esac
+}
+
+# the whole frames of the dump file $1 with $2 < step <= $3, to stdout (binary, or gzipped)
+dump_cut() {
+  case $1 in
+    *.bin) lammpsbin cut "$1" "$2" "$3" ;;
+    *) gzip -dc "$1" 2>/dev/null | frames_in "$2" "$3" | gzip -1 ;;
+  esac
+}
+
 # append the segment a resumed run wrote (OUT/NAME.part.EXT) to OUT/NAME.EXT: the frames, blocks
 # or rows after the last step of the main file
 join_parts() {
-  dump="$out/dump.lammpstrj.gz"
-  if [ -f "$out/dump.part.lammpstrj.gz" ]; then
-    last=$(gzip -dc "$dump" 2>/dev/null | frame_steps | tail -1)
-    gzip -dc "$out/dump.part.lammpstrj.gz" 2>/dev/null | frames_in "${last:--1}" $BIG | gzip -1 > "$dump.seg" &&
+  dump_of
+  if [ -f "$part" ]; then
+    last=$(dump_steps "$dump" | tail -1)
+    dump_cut "$part" "${last:--1}" $BIG > "$dump.seg" &&
       cat "$dump" "$dump.seg" > "$dump.tmp" && mv "$dump.tmp" "$dump" &&
-      rm -f "$dump.seg" "$out/dump.part.lammpstrj.gz" || return 1
+      rm -f "$dump.seg" "$part" || return 1
   fi
   if [ -f "$out/breaks.part.dump" ]; then
     last=$(frame_steps < "$out/breaks.dump" | tail -1)
@@ -151,19 +188,19 @@ guard)
 
 clean)
   cd "$out" || exit 1
-  rm -f log.lammps dump.lammpstrj.gz dump.part.lammpstrj.gz breaks.dump breaks.part.dump \
+  rm -f log.lammps dump.bin dump.part.bin dump.lammpstrj.gz dump.part.lammpstrj.gz breaks.dump breaks.part.dump \
     fs_grains.txt fs_grains.part.txt energy.txt energy.part.txt run.json run.json.resume run.vars resume.vars complete.json complete.json.tmp \
     .resumes checkpoints.txt checkpoint.*.restart
   ;;
 
 resume)
-  dump="$out/dump.lammpstrj.gz"
-  [ -f "$dump" ] || verdict error "$out has no dump.lammpstrj.gz to continue"
+  dump_of
+  [ -f "$dump" ] || verdict error "$out has no dump (dump.bin or dump.lammpstrj.gz) to continue"
   # the segments of an earlier resume join the outputs first (cut to whole frames below)
   join_parts || verdict error "cannot join the segments of the earlier resume of $out"
   every=$(awk -F'[:,]' '{ for (i = 1; i < NF; i++) if ($i ~ /"dump_every"/) { print $(i + 1) + 0; exit } }' "$out/run.json")
   [ -n "$every" ] && [ "$every" -gt 0 ] 2>/dev/null || verdict error "$out/run.json has no dump_every"
-  steps=$(gzip -dc "$dump" 2>/dev/null | frame_steps)
+  steps=$(dump_steps "$dump")
   for s in $(checkpoints); do
     # every frame 0, every, ..., up to s must be whole in the dump, the series must reach s
     n=$((s / every + 1))
@@ -180,7 +217,7 @@ resume)
     break
   done
   [ -n "${step:-}" ] || verdict error "no checkpoint of $out is reached by its outputs (dump, energy.txt, fs_grains.txt, breaks.dump): it cannot be resumed"
-  gzip -dc "$dump" 2>/dev/null | frames_in -1 "$step" | gzip -1 > "$dump.tmp" && mv "$dump.tmp" "$dump" &&
+  dump_cut "$dump" -1 "$step" > "$dump.tmp" && mv "$dump.tmp" "$dump" &&
     frames_in -1 "$step" < "$out/breaks.dump" > "$out/breaks.dump.tmp" && mv "$out/breaks.dump.tmp" "$out/breaks.dump" &&
     chunks_in -1 "$step" < "$out/fs_grains.txt" > "$out/fs_grains.txt.tmp" && mv "$out/fs_grains.txt.tmp" "$out/fs_grains.txt" &&
     rows_in -1 "$step" < "$out/energy.txt" > "$out/energy.txt.tmp" && mv "$out/energy.txt.tmp" "$out/energy.txt" ||

@@ -9,7 +9,8 @@ headless machine needs for rendering (libvulkan1, mesa-vulkan-drivers)::
     ~/.cache/dm2/ovito-venv/bin/python tools/ovito_render.py out/impact_89 -o uy.png
     ~/.cache/dm2/ovito-venv/bin/python tools/ovito_render.py out/impact_89 --color vy --time 40
 
-The run's dump (dump.lammpstrj.gz) is read as OVITO reads any LAMMPS dump: the element radius
+The run's dump (dump.bin, the LAMMPS binary dump the decks write, or the text
+dump.lammpstrj.gz of -var dump_format text) is read as OVITO reads any LAMMPS dump: the element radius
 from its ``radius`` column (dumps written before that column: d/2 of run.json), ``mol`` as the
 Molecule Identifier (the grain), the cell flagged 2D for a 2D run (no LAMMPS dump says so).
 ``--color uy`` is the displacement along y since the first frame (OVITO's Calculate
@@ -33,7 +34,7 @@ import json
 import sys
 from pathlib import Path
 
-DUMP_NAMES = ("dump.lammpstrj.gz", "dump.lammpstrj")
+DUMP_NAMES = ("dump.bin", "dump.lammpstrj.gz", "dump.lammpstrj")    # as dm2tools.rundir
 BREAK_COLUMNS = ("time", "id1", "id2", "x", "y", "z", "gb", "kind")
 
 
@@ -213,7 +214,7 @@ def render(run, out, color="uy", frame=None, time_ns=None, size=(1200, 900),
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("run", help="run directory (run.json, dump.lammpstrj.gz), e.g. out/impact_89")
+    ap.add_argument("run", help="run directory (run.json, dump.bin or dump.lammpstrj.gz), e.g. out/impact_89")
     ap.add_argument("-o", "--out", help="PNG to write (default <run>/ovito_<color>.png)")
     ap.add_argument("--color", default="uy",
                     help="uy (displacement along y since frame 0, default), vy, or a property")

@@ -149,7 +149,8 @@ def test_missing_files_are_named(tmp_path, tiny):
             "rho0": 8930, "c0": 3940, "s": 1.489}
     (tmp_path / "run.json").write_text(json.dumps(keys))
     run = RunDir(tmp_path)
-    with pytest.raises(MissingRunFile, match="dump.lammpstrj.gz"):
+    with pytest.raises(MissingRunFile, match=r"no dump \(dump.bin, dump.lammpstrj.gz or "
+                       r"dump.lammpstrj\)"):
         run.dump_path
     with pytest.raises(MissingRunFile, match="breaks.dump"):
         run.breaks()

@@ -4,12 +4,13 @@ up to the integration error, writes what the analysis reads, and gives the same 
 history on 1 and 2 MPI ranks.
 """
 
-import gzip
 import json
 import shutil
 
 import numpy as np
 import pytest
+
+from dm2tools import lammpsbin
 
 SMALL = ["-var", "width", "24e-6", "-var", "length", "36e-6", "-var", "seed", "4242"]
 
@@ -64,16 +65,18 @@ def read_fs(path):
 def test_outputs_for_the_analysis(specimen):
     """The first run wrote every file the analysis reads, and the dump has its columns."""
     out = specimen["first"]
-    for name in ("log.lammps", "dump.lammpstrj.gz", "fs_grains.txt", "breaks.dump",
+    for name in ("log.lammps", "dump.bin", "fs_grains.txt", "breaks.dump",
                  "energy.txt", "run.json"):
         assert (out / name).is_file(), name
+    assert not (out / "dump.lammpstrj.gz").exists()
     meta = json.loads((out / "run.json").read_text())
     assert meta["v"] == 89 and meta["dt"] == 1.0e-11 and meta["n_elements"] > 500
-    with gzip.open(out / "dump.lammpstrj.gz", "rt") as fh:
-        head = [next(fh) for _ in range(9)]
-    assert head[-1].split()[2:] == ["id", "mol", "type", "x", "y", "z", "vx", "vy", "vz",
-                                    "omegaz", "temp", "sxx", "sxy", "syx", "syy", "press",
-                                    "links", "radius"]
+    assert meta["dump_binary"] == 1
+    frames = lammpsbin.whole_frames(out / "dump.bin")
+    assert [fr.step for fr in frames] == list(range(0, meta["n_steps"] + 1, meta["dump_every"]))
+    assert frames[0].columns == ["id", "mol", "type", "x", "y", "z", "vx", "vy", "vz",
+                                 "omegaz", "temp", "sxx", "sxy", "syx", "syy", "press",
+                                 "links", "radius"]
 
 
 def test_momentum_changes_by_the_wall_impulse_and_energy_balance(repo_root, dm2_env, lmp,

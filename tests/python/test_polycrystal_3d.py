@@ -20,6 +20,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from dm2tools import lammpsbin
+
 REPO = Path(__file__).resolve().parents[2]
 DECK = REPO / "inputs" / "build_polycrystal_3d.in"
 sys.path.insert(0, str(REPO / "tools"))
@@ -252,8 +254,6 @@ def test_impact_3d_momentum_and_no_loss(small3d, lmp, dm2_env):
     potential + thermal stays within 1e-3 of the initial kinetic energy; the run wrote the 3D
     dump columns. dt = 1e-11 s, which pair dm2 warns is 0.49 of its damping bound in 3D:
     the energy balance is the check that it is stable (measured: 1.5e-5 of KE0)."""
-    import gzip
-
     work = small3d["dir"]
     out = work / "impact3d"
     run_deck(lmp, dm2_env, work / "impact_log", REPO / "inputs" / "impact.in",
@@ -270,13 +270,11 @@ def test_impact_3d_momentum_and_no_loss(small3d, lmp, dm2_env):
     assert abs((p1 - p0) - impulse) < 1e-4 * abs(p0), (p0, p1, impulse)
     meta = json.loads((out / "run.json").read_text())
     assert meta["dim"] == 3 and meta["n_elements"] == small3d["summary"]["n_elements"]
-    with gzip.open(out / "dump.lammpstrj.gz", "rt") as fh:
-        lines = fh.read().splitlines()
-    heads = [i for i, l in enumerate(lines) if l.startswith("ITEM: NUMBER OF ATOMS")]
-    counts = {int(lines[i + 1]) for i in heads}
+    frames = lammpsbin.whole_frames(out / "dump.bin")
+    counts = {fr.natoms for fr in frames}
     nwall = counts.pop()
     assert not counts, "the number of atoms in the dump changed"
-    cols = lines[[i for i, l in enumerate(lines) if l.startswith("ITEM: ATOMS")][0]].split()[2:]
+    cols = frames[0].columns
     assert cols[:12] == ["id", "mol", "type", "x", "y", "z", "vx", "vy", "vz", "omegax",
                          "omegay", "omegaz"]
     assert cols[13:23] == ["sxx", "sxy", "sxz", "syx", "syy", "syz", "szx", "szy", "szz",

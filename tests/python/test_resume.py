@@ -1,8 +1,9 @@
 """Checkpoints, resume and guarded run folders of inputs/impact.in (runfolder.sh).
 
 A run killed with kill -9 after a checkpoint and resumed with -var resume yes must give the
-outputs of the uninterrupted run: every dump frame once, equal in every column to the 7
-digits the dump writes (positions, velocities, temperatures, links, stress), the energy
+outputs of the uninterrupted run, with the binary dump (the default, dump.bin: every number to
+1e-8 of its column's largest, see DUMP_RTOL_BINARY) and the text one (-var dump_format text):
+every dump frame once, equal in every column to the 7 digits the text dump writes (positions, velocities, temperatures, links, stress), the energy
 series to round-off, the free-surface series and the broken links identical. Measured (24 x
 36 um specimen, 89 m/s, 100 ns, killed after the checkpoint at step 4000): positions,
 temperatures and links are equal in every frame; velocities and stresses differ at most by a
@@ -35,8 +36,12 @@ KILL_AFTER = 4000
 # energy.txt: difference resumed vs straight relative to the total energy (measured 1.3e-13;
 # a damping force from full-step velocities gives ~1e-6)
 ENERGY_RTOL = 1e-11
-# dump columns: difference relative to the column's largest value (the dump has 7 digits)
+# dump columns: difference relative to the column's largest value (the text dump has 7 digits)
 DUMP_RTOL = 5e-7
+# the binary dump's float64 numbers: round-off of the sums made in another order after the
+# resume, grown over 6000 steps (measured: 5.2e-10 on 1 rank, 8.6e-10 on 2, relative to the
+# column's largest value), far below the ~1e-5 of a damping force from full-step velocities
+DUMP_RTOL_BINARY = 1e-8
 
 
 @pytest.fixture(scope="module")
@@ -82,6 +87,18 @@ def _last_int(pattern, text):
     return int(found[-1]) if found else -1
 
 
+def _dump_last_step(out):
+    """The step of the last frame of the run's dump begun so far (binary: the last whole one)."""
+    if (out / "dump.bin").is_file():
+        from dm2tools import lammpsbin
+        try:
+            steps = [fr.step for fr in lammpsbin.whole_frames(out / "dump.bin")]
+        except (OSError, lammpsbin.BinaryDumpError):
+            return -1
+        return steps[-1] if steps else -1
+    return _last_int(r"^ITEM: TIMESTEP\n(\d+)", _gz_text(out / "dump.lammpstrj.gz"))
+
+
 def outputs_reach(out, step):
     """What runfolder.sh asks of a checkpoint to resume from, from the test's side: listed in
     checkpoints.txt, and in the dump, energy.txt, fs_grains.txt and breaks.dump a later frame,
@@ -94,7 +111,13 @@ def outputs_reach(out, step):
         breaks = _last_int(r"^ITEM: TIMESTEP\n(\d+)", (out / "breaks.dump").read_text())
     except OSError:
         return False
-    frames = _last_int(r"^ITEM: TIMESTEP\n(\d+)", _gz_text(out / "dump.lammpstrj.gz"))
+    frames = _dump_last_step(out)
+    if not (out / "dump.bin").is_file():
+        # gzip -dc, which runfolder.sh reads the text dump with, leaves out the tail of a
+        # stream cut short that zlib gives here (a flaky kill on a loaded machine): one frame
+        # more begun
+        frames = _last_int(r"^ITEM: TIMESTEP\n(\d+)", _gz_text(out / "dump.lammpstrj.gz")
+                           .rsplit("ITEM: TIMESTEP", 1)[0])
     return listed and min(frames, energy, fs, breaks) > step
 
 
@@ -152,19 +175,45 @@ def dump_frames(path):
     return frames
 
 
-def compare(straight, resumed):
-    a = dump_frames(straight / "dump.lammpstrj.gz")
-    b = dump_frames(resumed / "dump.lammpstrj.gz")
+def binary_frames(path):
+    """{step: ((atoms, columns), table)} of a binary dump, every whole frame once, and no bytes
+    beyond its frames."""
+    from dm2tools import lammpsbin
+    from dm2tools.rundir import binary_table
+    frames = {}
+    infos = list(lammpsbin.frames(path))
+    assert infos and all(fr.whole for fr in infos), f"{path}: a frame cut short"
+    assert infos[-1].end == path.stat().st_size, f"{path}: bytes after its last frame"
+    with open(path, "rb") as f:
+        for fr in infos:
+            assert fr.step not in frames, f"frame {fr.step} twice in {path}"
+            frames[fr.step] = ((fr.natoms, tuple(fr.columns)), binary_table(f, fr))
+    return frames
+
+
+def compare(straight, resumed, fmt="binary"):
+    if fmt == "binary":
+        a, b = binary_frames(straight / "dump.bin"), binary_frames(resumed / "dump.bin")
+        rtol = DUMP_RTOL_BINARY
+    else:
+        a = dump_frames(straight / "dump.lammpstrj.gz")
+        b = dump_frames(resumed / "dump.lammpstrj.gz")
+        rtol = DUMP_RTOL
     assert sorted(a) == sorted(b), "the resumed dump has other frames"
+    assert len(a) == 201, f"{len(a)} frames, not 0 .. 10000 every 50 steps"
     for step in a:
         assert a[step][0] == b[step][0], f"dump frame {step}: other header"
-        va = np.array([r.split() for r in a[step][1]], float)
-        vb = np.array([r.split() for r in b[step][1]], float)
-        # at most a flip of the 7th (last written) digit: relative to the largest value of
-        # the column, 1.2e-7 measured (syy), 2.9e-8 for vx; positions, temperatures, links
-        # equal
+        if fmt == "binary":
+            va, vb = a[step][1], b[step][1]
+        else:
+            va = np.array([r.split() for r in a[step][1]], float)
+            vb = np.array([r.split() for r in b[step][1]], float)
+        # text: at most a flip of the 7th (last written) digit: relative to the largest value
+        # of the column, 1.2e-7 measured (syy), 2.9e-8 for vx; positions, temperatures, links
+        # equal. Binary: the float64 numbers, round-off (see DUMP_RTOL_BINARY)
         scale = np.abs(va).max(axis=0)
-        assert np.all(np.abs(va - vb) <= DUMP_RTOL * scale), f"dump frame {step} differs"
+        assert np.all(np.abs(va - vb) <= rtol * scale), \
+            f"dump frame {step} differs: {np.max(np.abs(va - vb) / np.maximum(scale, 1e-300))}"
     ea = np.loadtxt(straight / "energy.txt")
     eb = np.loadtxt(resumed / "energy.txt")
     assert ea.shape == eb.shape
@@ -181,32 +230,34 @@ def compare(straight, resumed):
     assert sum(len(rows) for _, rows in ba.values()) > 100, "too few broken links to compare"
 
 
-@pytest.mark.parametrize("np_", [1, 2])
-def test_killed_run_resumed_equals_straight_run(repo_root, dm2_env, lmp, spec, np_):
-    straight = spec["work"] / f"straight{np_}"
-    killed = spec["work"] / f"killed{np_}"
-    run(repo_root, dm2_env, command(lmp, dm2_env, spec, straight, np_))
+@pytest.mark.parametrize("np_,fmt", [(1, "binary"), (2, "binary"), (1, "text")])
+def test_killed_run_resumed_equals_straight_run(repo_root, dm2_env, lmp, spec, np_, fmt):
+    straight = spec["work"] / f"straight{np_}{fmt}"
+    killed = spec["work"] / f"killed{np_}{fmt}"
+    fmtvar = ["-var", "dump_format", fmt]
+    run(repo_root, dm2_env, command(lmp, dm2_env, spec, straight, np_, fmtvar))
     assert json.loads((straight / "complete.json").read_text()) == \
         {"complete": True, "last_step": 10000, "resumed": 0}
     assert not list(straight.glob("checkpoint.*")), "checkpoints left after the run"
 
-    run_killed(repo_root, dm2_env, command(lmp, dm2_env, spec, killed, np_), killed,
+    run_killed(repo_root, dm2_env, command(lmp, dm2_env, spec, killed, np_, fmtvar), killed,
                KILL_AFTER)
     # without resume or overwrite the deck refuses the folder and leaves it as it is
     before = sorted(p.name for p in killed.iterdir())
-    proc = run(repo_root, dm2_env, command(lmp, dm2_env, spec, killed, np_), ok=False)
+    proc = run(repo_root, dm2_env, command(lmp, dm2_env, spec, killed, np_, fmtvar), ok=False)
     assert proc.returncode != 0
     assert "holds an incomplete run: -var resume yes continues it" in proc.stdout
     assert sorted(p.name for p in killed.iterdir()) == before
 
     proc = run(repo_root, dm2_env,
-               command(lmp, dm2_env, spec, killed, np_, ["-var", "resume", "yes"]))
+               command(lmp, dm2_env, spec, killed, np_, fmtvar + ["-var", "resume", "yes"]))
     assert f"from its checkpoint at step {KILL_AFTER}" in proc.stdout + proc.stderr
     assert json.loads((killed / "complete.json").read_text()) == \
         {"complete": True, "last_step": 10000, "resumed": 1}
     assert sorted(p.name for p in killed.iterdir() if not p.name.startswith(".")) == \
         sorted(p.name for p in straight.iterdir() if not p.name.startswith("."))
-    compare(straight, killed)
+    assert (straight / ("dump.bin" if fmt == "binary" else "dump.lammpstrj.gz")).is_file()
+    compare(straight, killed, fmt)
     # the momentum balance of the resumed part (from the checkpoint to the end) closes
     log = (killed / "log.lammps").read_text()
     p0, p1, impulse = (float(x) for x in

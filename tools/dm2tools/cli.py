@@ -257,7 +257,7 @@ def build_parser():
 
     p = sub.add_parser("analyze", help="all analyses of one or more runs, figures, metrics.json "
                                        "and report.md",
-                       description="Analyse each run directory (run.json, dump.lammpstrj.gz, "
+                       description="Analyse each run directory (run.json, dump.bin, "
                                    "optional fs_grains.txt and breaks.dump): figures and "
                                    "metrics.json in <run>/analysis/ (under --out with it), "
                                    "then report.md and metrics.json of all runs (mean ± std "

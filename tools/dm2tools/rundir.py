@@ -4,8 +4,9 @@ A run directory holds (written by ``inputs/impact.in``):
 
 ``run.json`` (required)
     the run's parameters, see :class:`RunParams`.
-``dump.lammpstrj.gz`` (required by the dump analyses; ``dump.lammpstrj`` is accepted too)
-    LAMMPS custom dump, every 0.5 ns, columns
+``dump.bin`` (the decks' default), else ``dump.lammpstrj.gz``, else ``dump.lammpstrj``
+    (required by the dump analyses) LAMMPS custom dump, binary (:mod:`dm2tools.lammpsbin`) or
+    text, every 0.5 ns, columns
     ``id mol type x y z vx vy vz omegaz temp sxx sxy syx syy press links radius`` (``radius``
     for dump viewers such as OVITO; older dumps lack it). SI units; 2D (z = 0). Only ``id mol x y z vx vy vz`` are required: the stress, ``temp``, ``omegaz`` and ``links``
     columns are read when present and the analyses that need them say so when they are not.
@@ -25,6 +26,7 @@ Heights in the analyses are measured from the impact end (:attr:`Reference.y_imp
 """
 
 import gzip
+import io
 import json
 import zlib
 import warnings
@@ -36,9 +38,11 @@ from pathlib import Path
 import numpy as np
 import MDAnalysis as mda
 from MDAnalysis.coordinates.LAMMPS import DumpReader
+from MDAnalysis.topology.LAMMPSParser import LammpsDumpParser
 from MDAnalysis.lib import util
 from MDAnalysis.lib.util import store_init_arguments
 
+from . import lammpsbin
 from .copper import COPPER, break_distance, deck_variables, element_mass
 from .hugoniot import Hugoniot
 
@@ -47,7 +51,8 @@ EXTRA_COLUMNS = ("mol", "type", "omegaz", "temp", "sxx", "sxy", "syx", "syy", "p
 REQUIRED_COLUMNS = ("id", "mol", "x", "y", "z", "vx", "vy", "vz")
 STRESS_COLUMNS = ("sxx", "sxy", "syx", "syy", "press")
 
-DUMP_NAMES = ("dump.lammpstrj.gz", "dump.lammpstrj")
+#: the dump of a run, in the order looked for: binary (the decks' default), gzipped text, text
+DUMP_NAMES = ("dump.bin", "dump.lammpstrj.gz", "dump.lammpstrj")
 FS_GRAINS_NAME = "fs_grains.txt"
 BREAKS_NAME = "breaks.dump"
 RUN_JSON_NAME = "run.json"
@@ -208,8 +213,35 @@ def _run_json_dt(path):
         return None
 
 
+def is_binary(path):
+    """A LAMMPS binary custom dump (read by its first bytes: the name does not decide)."""
+    return lammpsbin.is_binary_dump(path)
+
+
+def binary_table(f, info):
+    """The (natoms, ncol) float64 numbers of a whole binary frame (:class:`lammpsbin.FrameInfo`)
+    from the open binary file ``f``."""
+    parts = []
+    for start, count in info.chunks:
+        f.seek(start)
+        parts.append(np.fromfile(f, dtype=np.float64, count=count))
+    flat = parts[0] if len(parts) == 1 else np.concatenate(parts)
+    return flat.reshape(info.natoms, info.ncol)
+
+
+def _binary_frames(path):
+    """The whole frames of a binary dump, as :func:`lammpsbin.whole_frames`, with a clear error
+    for a file that is not one."""
+    try:
+        return lammpsbin.whole_frames(path)
+    except lammpsbin.BinaryDumpError as err:
+        raise ValueError(str(err)) from None
+
+
 def _first_steps(path):
     """The steps of the first two frames of a LAMMPS dump (one when it has one frame)."""
+    if is_binary(path):
+        return [fr.step for fr in _binary_frames(path)[:2]]
     steps = []
     with util.anyopen(str(path)) as f:
         f.readline()
@@ -299,7 +331,11 @@ class DM2DumpReader(DumpReader):
         if table.size != n * len(names):
             raise ValueError(f"{self.filename}: the frame of step {step} has {table.size} "
                              f"values, not {n} x {len(names)} (not numbers, or cut short)")
-        table = table.reshape(n, len(names))
+        return self._fill(ts, step, lo, hi, names, table.reshape(n, len(names)))
+
+    def _fill(self, ts, step, lo, hi, names, table):
+        """The timestep from one frame's numbers (``table`` (n, ncol), columns ``names``)."""
+        col = {c: i for i, c in enumerate(names)}
         if "id" in col:
             table = table[np.argsort(table[:, col["id"]], kind="stable")]
         ts.data["step"] = step
@@ -358,8 +394,97 @@ class DM2DumpReader(DumpReader):
         return super()._read_frame(frame)
 
 
+class DM2BinaryDumpReader(DM2DumpReader):
+    """:class:`DM2DumpReader` for a LAMMPS binary custom dump (``dump custom ... dump.bin``, the
+    decks' default): the same timesteps (positions float32 of the dump's float64, velocities,
+    ``ts.time`` in s, the additional columns float64), any frame at once (the frames are
+    indexed by their headers, the numbers read where they are). Whole frames only: a frame cut
+    short at the end of the file (a killed run) is left out. Use with
+    ``format="DM2BIN", topology_format="DM2BIN"`` (or :func:`open_dump`)."""
+
+    format = "DM2BIN"
+
+    @property
+    def _index(self):
+        if not hasattr(self, "_frames_index"):
+            self._frames_index = _binary_frames(self.filename)
+            if not self._frames_index:
+                raise ValueError(f"{self.filename}: no whole frame")
+        return self._frames_index
+
+    @property
+    def n_atoms(self):
+        return int(self._index[0].natoms)
+
+    @property
+    def n_frames(self):
+        return len(self._index)
+
+    def _reopen(self):
+        self.close()
+        self._file = open(self.filename, "rb")
+        self.ts = self._Timestep(self.n_atoms, **self._ts_kwargs)
+        self.ts.frame = -1
+        if self._frame_dt is not None:
+            self.ts.dt = self._frame_dt
+
+    def _read_next_timestep(self):
+        ts = self.ts
+        ts.frame += 1
+        if ts.frame >= len(self):
+            raise EOFError
+        info = self._index[ts.frame]
+        if info.natoms != self.n_atoms:
+            raise ValueError("Number of atoms in trajectory changed this is not supported in "
+                             "MDAnalysis")
+        if info.triclinic:
+            raise ValueError(f"{self.filename}: a triclinic box; DM2BinaryDumpReader reads "
+                             "orthogonal boxes only")
+        bounds = np.array(info.bounds)
+        return self._fill(ts, info.step, bounds[:, 0], bounds[:, 1], info.columns,
+                          binary_table(self._file, info))
+
+    def _read_frame(self, frame):
+        self.ts.frame = frame - 1
+        return self._read_next_timestep()
+
+
+class DM2BinaryDumpParser(LammpsDumpParser):
+    """The topology of a LAMMPS binary custom dump (``topology_format="DM2BIN"``): the first
+    frame's ``id``, ``type``, ``mol`` and ``mass`` columns, given to MDAnalysis's LAMMPS dump
+    parser as the text it reads (the same attributes as a text dump gives)."""
+
+    format = "DM2BIN"
+
+    def parse(self, **kwargs):
+        frames = lammpsbin.frames(self.filename)
+        info = next(frames, None)
+        if info is None or not info.whole:
+            raise ValueError(f"{self.filename}: no whole frame")
+        with open(self.filename, "rb") as f:
+            table = binary_table(f, info)
+        col = {c: i for i, c in enumerate(info.columns)}
+        keep = [c for c in ("id", "type", "mol", "mass") if c in col]
+        text = io.StringIO()
+        (lo, hi) = zip(*info.bounds)
+        text.write(f"ITEM: TIMESTEP\n{info.step}\nITEM: NUMBER OF ATOMS\n{info.natoms}\n"
+                   "ITEM: BOX BOUNDS pp pp pp\n"
+                   + "".join(f"{a!r} {b!r}\n" for a, b in zip(lo, hi))
+                   + "ITEM: ATOMS " + " ".join(keep) + "\n")
+        sub = table[:, [col[c] for c in keep]]
+        fmt = " ".join("%.17g" if c == "mass" else "%d" for c in keep)
+        np.savetxt(text, sub, fmt=fmt)
+        text.seek(0)
+        return LammpsDumpParser(text).parse(**kwargs)
+
+
 def dump_columns(path):
-    """Column names of the first frame of a LAMMPS custom dump (gzipped or not)."""
+    """Column names of the first frame of a LAMMPS custom dump (binary, gzipped or text)."""
+    if is_binary(path):
+        frames = _binary_frames(path)
+        if not frames:
+            raise ValueError(f"{path}: a binary dump without a whole frame")
+        return list(frames[0].columns)
     opener = gzip.open if str(path).endswith(".gz") else open
     with opener(path, "rt") as f:
         for _ in range(50):
@@ -373,6 +498,11 @@ def dump_columns(path):
 
 def first_step(path):
     """The time step of the first frame of a LAMMPS dump."""
+    if is_binary(path):
+        frames = _binary_frames(path)
+        if not frames:
+            raise ValueError(f"{path} has no whole frame")
+        return frames[0].step
     opener = gzip.open if str(path).endswith(".gz") else open
     with opener(path, "rt") as f:
         for line in f:
@@ -477,7 +607,8 @@ def open_dump(path, dt=None, columns=EXTRA_COLUMNS, params=None, data=None):
         warnings.filterwarnings("ignore", message="Some of the additional columns")
         warnings.filterwarnings("ignore", message="Guessed all Masses")
         warnings.filterwarnings("ignore", message="No mass column found")
-        u = mda.Universe(str(path), format="DM2DUMP", topology_format="LAMMPSDUMP",
+        fmt, topology = ("DM2BIN", "DM2BIN") if is_binary(path) else ("DM2DUMP", "LAMMPSDUMP")
+        u = mda.Universe(str(path), format=fmt, topology_format=topology,
                          additional_columns=list(columns), convert_units=False, timestep=dt)
     masses, u.dm2_mass_source = element_masses(u.atoms.ids, present, params, data)
     if masses is not None:
@@ -572,6 +703,12 @@ def iter_dump_frames(path, n_frames=None):
     :func:`scan_dump`)."""
     if n_frames is not None and n_frames <= 0:
         return
+    if is_binary(path):
+        frames = _binary_frames(path)[:n_frames]
+        with open(path, "rb") as f:
+            for info in frames:
+                yield info.step, np.array(info.bounds), list(info.columns), binary_table(f, info)
+        return
     k = 0
     for chunk in _dump_chunks(path):
         step, n, bounds, names, body = _frame_header(path, chunk)
@@ -604,6 +741,8 @@ def scan_dump(path):
     path = Path(path)
     steps, atoms = [], []
     box_x = None
+    if is_binary(path):
+        return _scan_binary(path)
     try:
         chunks = _dump_chunks(path)
         for chunk in chunks:
@@ -624,6 +763,29 @@ def scan_dump(path):
             atoms.append(n)
     except ValueError as err:                      # DamagedFile, or a frame that is not one
         return DumpScan(path, steps, atoms, str(err), box_x)
+    return DumpScan(path, steps, atoms, None, box_x)
+
+
+def _scan_binary(path):
+    """:func:`scan_dump` of a binary dump: its frame headers, and whether the last is whole."""
+    steps, atoms, box_x = [], [], None
+    try:
+        for info in lammpsbin.frames(path):
+            if box_x is None:
+                box_x = tuple(float(b) for b in info.bounds[0])
+            if not info.whole:
+                return DumpScan(path, steps, atoms,
+                                f"{path}: the frame of step {info.step} is cut short (the file "
+                                "ends inside its numbers)", box_x)
+            steps.append(info.step)
+            atoms.append(info.natoms)
+    except lammpsbin.BinaryDumpError as err:
+        return DumpScan(path, steps, atoms, str(err), box_x)
+    size = path.stat().st_size
+    end = max((fr.end for fr in lammpsbin.frames(path)), default=0)
+    if end != size:
+        return DumpScan(path, steps, atoms, f"{path}: {size - end} bytes after the last whole "
+                        "frame are not a frame (a header cut short)", box_x)
     return DumpScan(path, steps, atoms, None, box_x)
 
 
@@ -1030,7 +1192,7 @@ class RunDir:
         self.n_frames = n_frames
         if not self.path.is_dir():
             raise MissingRunFile(f"{self.path} is not a directory (expected a run directory "
-                                 "such as out/impact_89 with run.json and dump.lammpstrj.gz)")
+                                 "such as out/impact_89 with run.json and dump.bin)")
         self.params = RunParams.read(self.path / RUN_JSON_NAME)
         if self.params.t_impact is None:
             dump = next((self.path / n for n in DUMP_NAMES if (self.path / n).is_file()), None)
@@ -1046,9 +1208,9 @@ class RunDir:
         for name in DUMP_NAMES:
             if (self.path / name).is_file():
                 return self.path / name
-        raise MissingRunFile(f"{self.path / DUMP_NAMES[0]} is missing: the per-element dump "
-                             "(every 0.5 ns) that the front, stress, vortex, distribution and "
-                             "ejecta analyses read")
+        raise MissingRunFile(f"{self.path} has no dump ({', '.join(DUMP_NAMES[:-1])} or "
+                             f"{DUMP_NAMES[-1]}): the per-element dump (every 0.5 ns) that the "
+                             "front, stress, vortex, distribution and ejecta analyses read")
 
     @cached_property
     def universe(self):
@@ -1284,7 +1446,7 @@ def inspect_run(path, analyses=None):
     problems = []
     if not path.is_dir():
         problems.append(Problem(str(path), "not a directory (expected a run folder with "
-                                           "run.json, dump.lammpstrj.gz, complete.json)"))
+                                           "run.json, dump.bin, complete.json)"))
         return RunCheck(path, problems)
     def runs(name):
         return not analyses or name in analyses

@@ -398,6 +398,10 @@ dump            d all custom 50 ${out}/dump.lammpstrj.gz id mol type x y z vx vy
                 c_pt c_s[1] c_s[2] c_s[3] c_s[4] c_s[5] c_a[1] radius
 dump_modify     d colname c_pt temp colname c_s[1] sxx colname c_s[2] sxy colname c_s[3] syx &
                 colname c_s[4] syy colname c_s[5] press colname c_a[1] links
+variable        binary index 0      # 1: the same frames also as the impact deck's dump.bin
+if "${binary} == 1" then &
+   "dump b2 all custom 50 ${out}/dump.bin id mol type x y z vx vy vz omegaz c_pt c_s[1] c_s[2] c_s[3] c_s[4] c_s[5] c_a[1] radius" &
+   "dump_modify b2 sort id colname c_pt temp colname c_s[1] sxx colname c_s[2] sxy colname c_s[3] syx colname c_s[4] syy colname c_s[5] press colname c_a[1] links"
 print           """{"v": ${v}, "seed": ${seed}, "dt": 1e-11, "dump_every": 50, "fs_every": 10,
  "n_steps": ${steps}, "checkpoint_every": 0, "d": @d@,
  "width": 2e-05, "length": 4.04e-05, "y_wall": 1.2e-06, "n_elements": 940, "n_grains": 16,
