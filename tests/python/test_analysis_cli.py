@@ -178,10 +178,11 @@ def test_missing_files_give_clear_errors(dm2, tmp_path):
     assert p.returncode == 1 and "run.json" in p.stderr
     (tmp_path / "run.json").write_text('{"v": 89}')
     p = dm2("analyze", tmp_path, check=False)
-    assert p.returncode == 1 and "dump.lammpstrj.gz" in p.stderr
+    assert p.returncode == 1 and "dump.bin: missing (nor dump.lammpstrj.gz or dump.lammpstrj)" \
+        in p.stderr
     # dm2 report checks a run folder (one with run.json) as dm2 analyze does
     p = dm2("report", tmp_path, check=False)
-    assert p.returncode == 1 and "dump.lammpstrj.gz" in p.stderr
+    assert p.returncode == 1 and "dump.bin: missing (nor dump.lammpstrj.gz" in p.stderr
     # a folder without run.json: the report needs its analysis/metrics.json
     p = dm2("report", tmp_path / "none", check=False)
     assert p.returncode == 1 and "metrics.json" in p.stderr and "dm2 analyze" in p.stderr

@@ -1511,8 +1511,9 @@ def inspect_run(path, analyses=None):
     dump = next((path / n for n in DUMP_NAMES if (path / n).is_file()), None)
     n_frames = None
     if dump is None:
-        problems.append(Problem(str(path / DUMP_NAMES[0]), "missing: the per-element dump every "
-                                                           "analysis reads"))
+        problems.append(Problem(str(path / DUMP_NAMES[0]), "missing (nor "
+                                f"{' or '.join(DUMP_NAMES[1:])}): the per-element dump every "
+                                "analysis reads"))
     else:
         scan = scan_dump(dump)
         if scan.damage:
