@@ -110,6 +110,9 @@ struct Coeffs {
   // the inline cases take pairs beyond this distance: rmin, or the distance of the
   // compression warning of pair dm2 while it is armed (closer pairs go to the general law)
   double rmin_inline = 0.0;
+  // linked pairs have no event at rmin: they take the inline cases beyond this distance, the
+  // compression warning's while it is armed (else 0)
+  double rlink_inline = 0.0;
 
   // coefficient k of DM2_COEFFICIENTS
   double &value(int k);

@@ -381,7 +381,8 @@ template <bool P> struct InlineResult {
   double ediss;              // energy dissipated in the step
 };
 
-// LOOP_CENTRAL: no tangential force; linked with rmin < r <= rmax, its effective length
+// LOOP_CENTRAL: no tangential force; linked with r <= rmax (closer than rmin too: a link has
+// no event there), its effective length
 // r - plastic stretch <= rfast and below the yield force, or an unlinked contact with
 // rmin < r <= r0. The
 // normal relative velocity does not depend on spin (w x n is normal to n): dv . n.
@@ -400,7 +401,8 @@ DM2_INLINE bool central_case(const Coeffs &c, bool linked, const Vec<S::planar> 
   const double rhi = linked ? c.rfast : c.r0;
   const double stretch = linked ? hist[S::plastic_stretch] : 0.0;
   const double reff = r - stretch;
-  if (!((r > c.rmin_inline) & (reff <= rhi) & (r <= c.rmax))) return false;
+  const double rlo = linked ? c.rlink_inline : c.rmin_inline;
+  if (!((r > rlo) & (reff <= rhi) & (r <= c.rmax))) return false;
   const double q = stretch == 0.0 ? c.r0 * rinv : c.r0 * (1.0 / reff);
   const double f_central = force_m1n2(c, q);
   if (linked && !below_yield(c, f_central, temperature_of_pair)) return false;
@@ -419,7 +421,7 @@ DM2_INLINE bool central_case(const Coeffs &c, bool linked, const Vec<S::planar> 
 }
 
 // LOOP_LINK: a link of the full model (shear spring, tangential damping) that stays elastic:
-// rmin < r <= rmax, r - plastic stretch <= rfast, below the yield force and the spring below
+// r <= rmax, r - plastic stretch <= rfast, below the yield force and the spring below
 // its yield strain after this step's increment. The history is written only once the pair
 // is known to stay in this state.
 template <class S, class PairTemperature>
@@ -433,7 +435,7 @@ DM2_INLINE bool link_case(const Coeffs &c, const Vec<S::planar> &del, double r, 
   using V = Vec<S::planar>;
   const double stretch = hist[S::plastic_stretch];    // (see central_case)
   const double reff = r - stretch;
-  if (!((r > c.rmin_inline) & (reff <= c.rfast) & (r <= c.rmax))) return false;
+  if (!((r > c.rlink_inline) & (reff <= c.rfast) & (r <= c.rmax))) return false;
   const V n = rinv * del;
   const double qi = contact_arm(r, radi, radj);
   const double qj = r - qi;

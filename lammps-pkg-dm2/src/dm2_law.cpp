@@ -74,6 +74,7 @@ const char *Coeffs::setup()
   fys = -central_force(*this, rs);
   rfast = (tmelt > 0.0 || rs > rmax) ? rmax : rs;
   rmin_inline = rmin;
+  rlink_inline = 0.0;
   loop_case = choose_loop_case(*this);
   return nullptr;
 }
