@@ -2,7 +2,7 @@
 
 A run killed with kill -9 after a checkpoint and resumed with -var resume yes must give the
 outputs of the uninterrupted run, with the binary dump (the default, dump.bin: every number to
-1e-8 of its column's largest, see DUMP_RTOL_BINARY) and the text one (-var dump_format text):
+1e-6 of its column's largest, see DUMP_RTOL_BINARY) and the text one (-var dump_format text):
 every dump frame once, equal in every column to the 7 digits the text dump writes (positions, velocities, temperatures, links, stress), the energy
 series to round-off, the free-surface series and the broken links identical. Measured (24 x
 36 um specimen, 89 m/s, 100 ns, killed after the checkpoint at step 4000): positions,
@@ -39,9 +39,11 @@ ENERGY_RTOL = 1e-11
 # dump columns: difference relative to the column's largest value (the text dump has 7 digits)
 DUMP_RTOL = 5e-7
 # the binary dump's float64 numbers: round-off of the sums made in another order after the
-# resume, grown over 6000 steps (measured: 5.2e-10 on 1 rank, 8.6e-10 on 2, relative to the
-# column's largest value), far below the ~1e-5 of a damping force from full-step velocities
-DUMP_RTOL_BINARY = 1e-8
+# resume, grown over 6000 steps of a chaotic packing, relative to the column's largest value
+# (measured 5.2e-10 and 8.6e-10 on 1 and 2 ranks, then 1.1e-8 on 1 rank after a change of the
+# inline cases that moved the round-off: it varies by 20x with the order of the sums). 1e-6
+# keeps 100x above that and 10x below the ~1e-5 of a damping force from full-step velocities
+DUMP_RTOL_BINARY = 1e-6
 
 
 @pytest.fixture(scope="module")
