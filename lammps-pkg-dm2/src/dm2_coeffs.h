@@ -107,12 +107,13 @@ struct Coeffs {
                              // rmax if tmelt > 0
   bool central_only = false;    // no tangential force (kt = ct = mu = 0): the paper's runs
   int loop_case = LOOP_GENERAL;
-  // the inline cases take pairs beyond this distance: rmin, or the distance of the
-  // compression warning of pair dm2 while it is armed (closer pairs go to the general law)
+  // the inline cases take unlinked pairs beyond rmin_inline and links (which have no event at
+  // rmin) beyond rlink_inline: the distance of pair dm2's compression warning while it is
+  // armed, else 0 (closer pairs go to the general law, which notes them). Set by
+  // set_compression_bound(), which keeps rmin_inline = max(rmin, rlink_inline)
   double rmin_inline = 0.0;
-  // linked pairs have no event at rmin: they take the inline cases beyond this distance, the
-  // compression warning's while it is armed (else 0)
   double rlink_inline = 0.0;
+  void set_compression_bound(double r);
 
   // coefficient k of DM2_COEFFICIENTS
   double &value(int k);

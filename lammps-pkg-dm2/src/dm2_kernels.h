@@ -382,10 +382,9 @@ template <bool P> struct InlineResult {
 };
 
 // LOOP_CENTRAL: no tangential force; linked with r <= rmax (closer than rmin too: a link has
-// no event there), its effective length
-// r - plastic stretch <= rfast and below the yield force, or an unlinked contact with
-// rmin < r <= r0. The
-// normal relative velocity does not depend on spin (w x n is normal to n): dv . n.
+// no event there), its effective length r - plastic stretch <= rfast and below the yield
+// force, or an unlinked contact with rmin < r <= r0. The normal relative velocity does not
+// depend on spin (w x n is normal to n): dv . n.
 // temperature_of_pair() is called only for a temperature-dependent yield force.
 // del = x_j - x_i, r = |del|, rinv = 1/r
 template <class S, class PairTemperature>

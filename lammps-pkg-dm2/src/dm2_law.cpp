@@ -6,6 +6,7 @@
 
 #include "dm2_law.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -73,10 +74,15 @@ const char *Coeffs::setup()
     return "rs must not lie beyond the largest tensile force, r0 ((n+1)/(m+1))^(1/(n-m))";
   fys = -central_force(*this, rs);
   rfast = (tmelt > 0.0 || rs > rmax) ? rmax : rs;
-  rmin_inline = rmin;
-  rlink_inline = 0.0;
+  set_compression_bound(0.0);
   loop_case = choose_loop_case(*this);
   return nullptr;
+}
+
+void Coeffs::set_compression_bound(double r)
+{
+  rlink_inline = r;
+  rmin_inline = std::max(rmin, r);
 }
 
 double tensile_root(const Coeffs &c, double f)

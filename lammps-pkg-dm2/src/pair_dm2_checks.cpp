@@ -55,10 +55,7 @@ void PairDM2::check_timestep()
     for (int j = i + 1; j <= atom->ntypes; j++)
       if (setflag[i][j])
         for (int gb = 0; gb < 2; gb++) coeff_table[index(j, i, gb)] = coeff_table[index(i, j, gb)];
-  for (auto &c : coeff_table) {
-    c.rmin_inline = c.rmin;
-    c.rlink_inline = 0.0;
-  }
+  for (auto &c : coeff_table) c.set_compression_bound(0.0);
   if (mmin >= BIG || mmin <= 0.0) return;
 
   double kmax = 0.0, cmax = 0.0;
@@ -103,8 +100,7 @@ void PairDM2::check_timestep()
     qwarn_table[k] = 1.0 / hi;
     comp_active = 1;
     // the inline cases leave pairs closer than r_crit to the general law, which notes them
-    coeff_table[k].rmin_inline = MAX(c.rmin, hi * c.r0);
-    coeff_table[k].rlink_inline = hi * c.r0;
+    coeff_table[k].set_compression_bound(hi * c.r0);
   }
 }
 
@@ -139,10 +135,7 @@ void PairDM2::check_compression()
   const double xcrit = xcrit_table[(int) info[1]];
   for (auto &q : qwarn_table) q = INFINITY;
   for (auto &x : xcrit_table) x = 0.0;
-  for (auto &c : coeff_table) {
-    c.rmin_inline = c.rmin;
-    c.rlink_inline = 0.0;
-  }
+  for (auto &c : coeff_table) c.set_compression_bound(0.0);
   if (comm->me != 0) return;
   const Coeffs &c = coeff_table[(int) info[1]];
   const double r = c.r0 / info[0];
