@@ -768,9 +768,10 @@ def scan_dump(path):
 
 def _scan_binary(path):
     """:func:`scan_dump` of a binary dump: its frame headers, and whether the last is whole."""
-    steps, atoms, box_x = [], [], None
+    steps, atoms, box_x, end = [], [], None, 0
     try:
         for info in lammpsbin.frames(path):
+            end = info.end
             if box_x is None:
                 box_x = tuple(float(b) for b in info.bounds[0])
             if not info.whole:
@@ -782,7 +783,6 @@ def _scan_binary(path):
     except lammpsbin.BinaryDumpError as err:
         return DumpScan(path, steps, atoms, str(err), box_x)
     size = path.stat().st_size
-    end = max((fr.end for fr in lammpsbin.frames(path)), default=0)
     if end != size:
         return DumpScan(path, steps, atoms, f"{path}: {size - end} bytes after the last whole "
                         "frame are not a frame (a header cut short)", box_x)
