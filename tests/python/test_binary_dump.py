@@ -63,11 +63,13 @@ def test_every_number_is_the_texts(both):
         t1 = t1[np.argsort(t1[:, 0])]
         assert np.array_equal(t1[:, :3], t2[:, :3])             # id mol type: exact
         assert np.allclose(t1, t2, rtol=RTOL, atol=1e-300), f"step {s1}"
-    # the binary dump holds more than the text's 6 digits (a slip reading float32, or the
-    # text, would not)
-    last = binary[-1][3]
-    assert np.any(np.abs(last - np.round(last, 0)) > 0)
-    assert len({f"{x:.17g}" for x in last[:, 6]}) > len({f"{x:.6g}" for x in last[:, 6]})
+    # the binary dump holds doubles, more than the text's 6 digits and more than a float32's
+    # (a slip that rounds through float32 leaves every value a float32; measured: all of
+    # this column's values are not)
+    last = binary[-1][3][:, 6]
+    assert len(last) > 100
+    assert np.mean(last.astype(np.float32).astype(np.float64) != last) > 0.9
+    assert len({f"{x:.17g}" for x in last}) > len({f"{x:.6g}" for x in last})
 
 
 def test_the_run_folder_reads_the_binary_dump_first(both, tmp_path):

@@ -20,6 +20,7 @@ Usage as a script::
     python3 lammpsbin.py cut FILE LO HI      the whole frames with LO < step <= HI to stdout
 """
 
+import os
 import struct
 import sys
 
@@ -52,11 +53,14 @@ def _read(f, n, path):
     return data
 
 
-def read_header(f, path="<dump>"):
+def read_header(f, path="<dump>", size=None):
     """The :class:`FrameInfo` of the frame at the file position (its chunks located, not
     read; ``whole`` False when the file ends inside it). None at the end of the file;
-    :class:`BinaryDumpError` when the bytes there are not a frame; EOFError inside a header."""
+    :class:`BinaryDumpError` when the bytes there are not a frame; EOFError inside a header.
+    ``size``: the file's size in bytes, when the caller knows it (else found here, once)."""
     offset = f.tell()
+    if size is None:
+        size = os.fstat(f.fileno()).st_size
     first = f.read(8)
     if not first:
         return None
@@ -107,8 +111,6 @@ def read_header(f, path="<dump>"):
             break
         (count,) = _I32.unpack(head)
         start = f.tell()
-        f.seek(0, 2)
-        size = f.tell()
         if count < 0 or start + 8 * count > size:
             info.whole = False
             f.seek(size)
@@ -138,9 +140,10 @@ def frames(path):
     """The frames of a binary dump in file order (:class:`FrameInfo`); the last one may be
     cut short (``whole`` False, then nothing follows). A header cut short ends the list."""
     with open(path, "rb") as f:
+        size = os.fstat(f.fileno()).st_size
         while True:
             try:
-                info = read_header(f, path)
+                info = read_header(f, path, size)
             except EOFError:
                 return
             if info is None:

@@ -27,6 +27,7 @@ Heights in the analyses are measured from the impact end (:attr:`Reference.y_imp
 
 import gzip
 import io
+import itertools
 import json
 import zlib
 import warnings
@@ -229,11 +230,13 @@ def binary_table(f, info):
     return flat.reshape(info.natoms, info.ncol)
 
 
-def _binary_frames(path):
+def _binary_frames(path, n=None):
     """The whole frames of a binary dump, as :func:`lammpsbin.whole_frames`, with a clear error
-    for a file that is not one."""
+    for a file that is not one. ``n``: only the first n (the headers after them are not read)."""
     try:
-        return lammpsbin.whole_frames(path)
+        if n is None:
+            return lammpsbin.whole_frames(path)
+        return [fr for fr in itertools.islice(lammpsbin.frames(path), n) if fr.whole]
     except lammpsbin.BinaryDumpError as err:
         raise ValueError(str(err)) from None
 
@@ -241,7 +244,7 @@ def _binary_frames(path):
 def _first_steps(path):
     """The steps of the first two frames of a LAMMPS dump (one when it has one frame)."""
     if is_binary(path):
-        return [fr.step for fr in _binary_frames(path)[:2]]
+        return [fr.step for fr in _binary_frames(path, 2)]
     steps = []
     with util.anyopen(str(path)) as f:
         f.readline()
@@ -481,7 +484,7 @@ class DM2BinaryDumpParser(LammpsDumpParser):
 def dump_columns(path):
     """Column names of the first frame of a LAMMPS custom dump (binary, gzipped or text)."""
     if is_binary(path):
-        frames = _binary_frames(path)
+        frames = _binary_frames(path, 1)
         if not frames:
             raise ValueError(f"{path}: a binary dump without a whole frame")
         return list(frames[0].columns)
@@ -499,7 +502,7 @@ def dump_columns(path):
 def first_step(path):
     """The time step of the first frame of a LAMMPS dump."""
     if is_binary(path):
-        frames = _binary_frames(path)
+        frames = _binary_frames(path, 1)
         if not frames:
             raise ValueError(f"{path} has no whole frame")
         return frames[0].step
@@ -704,7 +707,7 @@ def iter_dump_frames(path, n_frames=None):
     if n_frames is not None and n_frames <= 0:
         return
     if is_binary(path):
-        frames = _binary_frames(path)[:n_frames]
+        frames = _binary_frames(path, n_frames)
         with open(path, "rb") as f:
             for info in frames:
                 yield info.step, np.array(info.bounds), list(info.columns), binary_table(f, info)
