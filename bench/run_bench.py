@@ -688,6 +688,20 @@ def fmt_markdown(res, path):
     return "\n".join(out)
 
 
+#: sections of the results file written by other scripts (bench/impact_scale.py), kept when
+#: this one rewrites the file: one current results file
+KEPT_SECTIONS = ("impact_scale",)
+
+
+def kept_sections(path):
+    """The sections of KEPT_SECTIONS in the results file `path` (none if it does not exist)."""
+    try:
+        old = json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return {}
+    return {k: old[k] for k in KEPT_SECTIONS if k in old}
+
+
 def show_report(args):
     """--report: the tables of a results file, no runs."""
     path = Path(args.report)
@@ -698,6 +712,9 @@ def show_report(args):
         shown = str(path)
     if args.format == "markdown":
         print(fmt_markdown(res, shown))
+        if "impact_scale" in res:
+            import impact_scale    # bench/impact_scale.py
+            print("\n" + impact_scale.fmt_section(res["impact_scale"]))
     else:
         print("\n".join(provenance(res, shown)))
         report(res["runs"], res.get("force_check") or [], res.get("notes") or [],
@@ -795,9 +812,13 @@ def merge(args):
     stat = metas[0].get("stat", "min")
     summary, rows, marginal = report(runs, checks, sorted(set(notes)), stat, "the rounds of each")
     out = Path(args.out)
+    kept = kept_sections(out)
+    for f in args.merge:                      # a piece's impact-scale figures win over out's
+        kept.update(kept_sections(Path(f)))
     out.write_text(json.dumps(dict(meta=dict(merged=metas, stat=stat), notes=sorted(set(notes)),
                                    force_check=checks, runs=runs, summary=summary, ratios=rows,
-                                   marginal_bytes_per_element=marginal), indent=1, default=float))
+                                   marginal_bytes_per_element=marginal, **kept), indent=1,
+                              default=float))
     print(f"bench: wrote {out}")
     return 0
 
@@ -993,6 +1014,7 @@ def main(argv=None):
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     done = set()
+    kept = kept_sections(out)
     if args.resume and out.is_file():
         # a benchmark cut short: keep its runs (same plugin) and do the rest
         old = json.loads(out.read_text())
@@ -1006,7 +1028,7 @@ def main(argv=None):
     def save(complete, **more):
         # after every run, so that a benchmark cut short leaves what it measured
         out.write_text(json.dumps(dict(meta=meta, complete=complete, notes=notes,
-                                       force_check=checks, runs=runs, **more),
+                                       force_check=checks, runs=runs, **more, **kept),
                                   indent=1, default=float))
 
     for rnd in range(rounds):

@@ -12,6 +12,7 @@ import re
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 BENCH_CONFIGS = {"dm2_paper", "dm2_full", "lj", "gran", "bpm"}
@@ -28,13 +29,19 @@ def forcecheck(repo_root):
 
 
 def run_bench(repo_root, env, tmp_path, *extra):
+    """run_bench.py on 300 elements, 20 steps; the results file it rewrites held an
+    "impact_scale" section (bench/impact_scale.py's), which must be kept."""
     out = tmp_path / "results.json"
+    kept = {"meta": {"date": "d", "git": "g", "command": "c"}, "runs": []}
+    out.write_text(json.dumps({"impact_scale": kept, "runs": []}))
     cmd = [sys.executable, str(repo_root / "bench" / "run_bench.py"), "--sizes", "300",
            "--steps", "20", "--rounds", "1", "--out", str(out), "--workdir",
            str(tmp_path / "work"), *extra]
     proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, f"{' '.join(cmd)}:\n{proc.stdout[-4000:]}\n{proc.stderr[-3000:]}"
-    return proc.stdout, json.loads(out.read_text())
+    res = json.loads(out.read_text())
+    assert res["impact_scale"] == kept
+    return proc.stdout, res
 
 
 def bench_report(repo_root, *args):
@@ -201,3 +208,100 @@ write_data {tmp_path / 'specimen.data'}
         assert r["loop"] > 0.0 and r["steps"] == 20
     # no link across the periodic gap in y: dm2 links and BPM bonds agree
     assert runs["dm2_paper"]["thermo_last"]["c_dm2[4]"] == runs["bpm"]["thermo_last"]["c_tb"] / 2
+
+
+# ------------------------------------------------------------------------------------------
+# bench/impact_scale.py: the impact's cost by size (issue 17). No timing is asserted: the
+# replicated specimens are checked (copies, grains, links) and the figures are checked to be
+# the log's own numbers.
+
+
+def write_lattice_specimen(path, nx=12, ny=9, d=1.0e-6):
+    """A specimen data file as the builder writes it (Atoms # sphere, props # mol temperature):
+    a dense hexagonal lattice periodic in x (nx columns of d), ny rows, two grains. With ny odd
+    the top row lies straight above the bottom row: stacked copies D apart would link."""
+    pts = [((i + 0.5 * (j % 2)) * d, (j * 3 ** 0.5 / 2 + 2) * d) for j in range(ny)
+           for i in range(nx)]
+    n = len(pts)
+    dens = 7.734e-9 / (3.141592653589793 * (0.5 * d) ** 2)
+    with open(path, "w") as fh:
+        fh.write(f"test specimen\n\n{n} atoms\n2 atom types\n\n0 {nx * d!r} xlo xhi\n"
+                 f"0 {(ny + 4) * d!r} ylo yhi\n-5e-07 5e-07 zlo zhi\n\nAtoms # sphere\n\n")
+        for k, (x, y) in enumerate(pts, 1):
+            fh.write(f"{k} 1 {d!r} {dens!r} {x!r} {y!r} 0\n")
+        fh.write("\nprops # mol temperature\n\n")
+        for k, (x, y) in enumerate(pts, 1):
+            fh.write(f"{k} {1 if x < 0.5 * nx * d else 2} 300\n")
+    return n
+
+
+@pytest.fixture(scope="module")
+def impact_scale(repo_root):
+    sys.path.insert(0, str(repo_root / "bench"))
+    import impact_scale as module
+    yield module
+    sys.path.remove(str(repo_root / "bench"))
+
+
+def test_impact_scale_replicates_the_specimen(impact_scale, tmp_path):
+    """write_replicated: a x b copies, grains renumbered per copy, temperatures kept; side by
+    side copies continue the periodic lattice (nearest neighbours d), stacked copies are
+    GAP = 1.02 d apart (no link spans it)."""
+    n0 = write_lattice_specimen(tmp_path / "s.data")
+    box, atoms, props = impact_scale.read_specimen_data(tmp_path / "s.data")
+    assert len(atoms) == n0 == 108
+    n = impact_scale.write_replicated(box, atoms, props, 2, 3, 2, 1, tmp_path / "r.data")
+    assert n == 6 * n0
+    _, ra, rp = impact_scale.read_specimen_data(tmp_path / "r.data")
+    assert sorted(set(rp[:, 1].astype(int))) == list(range(1, 13))        # 2 grains x 6 copies
+    assert np.all(rp[:, 2] == 300)
+    links0, _ = lattice_pairs(atoms[:, 4:6], 12e-6)
+    links, r = lattice_pairs(ra[:, 4:6], 3 * 12e-6)
+    assert r.min() == pytest.approx(1e-6, rel=1e-12)
+    # a strip of 9 rows periodic in x: 12 pairs in each row, 24 between each two rows
+    assert links0 == 12 * 9 + 24 * 8
+    assert links == 6 * links0
+    y = ra[:, 5]
+    below, above = y < 8.4e-6, y > 8.4e-6     # the two stacked copies (7.9 and 8.9 um)
+    assert below.sum() == above.sum() == 3 * n0
+    assert y[above].min() - y[below].max() == pytest.approx(impact_scale.GAP, rel=1e-9)
+    assert r[below][:, above].min() == pytest.approx(impact_scale.GAP, rel=1e-9)
+
+
+def lattice_pairs(x, lx, cut=1.005e-6):
+    """Pairs closer than `cut` (periodic in x, period lx) and the distance matrix."""
+    dx = x[:, None, 0] - x[None, :, 0]
+    dx -= lx * np.round(dx / lx)
+    r = np.hypot(dx, x[:, None, 1] - x[None, :, 1])
+    np.fill_diagonal(r, np.inf)
+    return int((r < cut).sum()) // 2, r
+
+
+def test_impact_scale_runs_and_keeps_the_results_file(impact_scale, repo_root, dm2_env,
+                                                      tmp_path):
+    """Two sizes of a lattice specimen, 20 steps, 1 rank: the links of the copies are a x b
+    times the specimen's (nothing spans a gap, each copy links as the specimen), each figure is
+    its log's Loop time over atoms x steps, and the section goes into the results file, the
+    rest of which is kept (run_bench.py --report prints it)."""
+    write_lattice_specimen(tmp_path / "s.data")
+    results = tmp_path / "results.json"
+    results.write_text(json.dumps({"runs": [], "other": 1}))
+    cmd = [sys.executable, str(repo_root / "bench" / "impact_scale.py"), "--specimen2d",
+           str(tmp_path / "s"), "--sizes", "100", "400", "--steps", "20", "--np", "1",
+           "--workdir", str(tmp_path / "work"), "--out", str(results)]
+    proc = subprocess.run(cmd, env=dm2_env, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"
+    res = json.loads(results.read_text())
+    assert res["other"] == 1 and res["runs"] == []
+    runs = res["impact_scale"]["runs"]
+    assert [r["elements"] for r in runs] == [108, 432]
+    one, four = runs
+    assert four["links"] == 4 * one["links"] > 0
+    for r in runs:
+        assert r["steps"] == 20 and r["natoms"] > r["elements"]        # the wall's elements
+        assert r["ns_per_element_step"] == pytest.approx(
+            r["loop"] / (r["natoms"] * r["steps"]) * 1e9, rel=1e-12)
+        assert len(r["rss_mb"]) == 1 and r["rss_mb"][0] > 10
+    text = subprocess.run([sys.executable, str(repo_root / "bench" / "impact_scale.py"),
+                           "--report", str(results)], capture_output=True, text=True).stdout
+    assert text.count("| 2D |") == 2 and "resident memory grows by" in text
