@@ -80,6 +80,7 @@ def test_pip_install_leaves_the_source_tree_clean(tmp_path):
     assert not list(TOOLS.glob("*.egg-info")) and not list(TOOLS.glob("**/*.egg-info"))
     # the installed package: the dm2 command's module and the pins in its metadata
     assert (target / "dm2tools" / "cli.py").is_file()
+    assert list((target / "dm2tools" / "analysis").glob("_lamboseen*.so"))   # tools/setup.py
     (meta,) = target.glob("dm2tools-*.dist-info/METADATA")
     requires = [line.split(":", 1)[1].strip() for line in meta.read_text().splitlines()
                 if line.startswith("Requires-Dist:") and "extra ==" not in line]
@@ -88,7 +89,7 @@ def test_pip_install_leaves_the_source_tree_clean(tmp_path):
 
 def test_editable_build_stays_in_place_and_clean(tmp_path):
     """tools/setup's `pip install -e tools` goes through the same backend, in place: the
-    editable wheel points at tools/ and leaves nothing there."""
+    editable wheel points at tools/ and leaves nothing there but the compiled module."""
     before = git_status(TOOLS)
     proc = subprocess.run([sys.executable, "-c",
                            "import sys, dm2_build_backend as b; print(b.build_editable(sys.argv[1]))",
@@ -101,5 +102,10 @@ def test_editable_build_stays_in_place_and_clean(tmp_path):
         text = "".join(z.read(n).decode(errors="replace") for n in z.namelist()
                        if n.endswith((".pth", ".py")))
     assert str(TOOLS) in text              # it imports from these sources
-    assert git_status(TOOLS) == before
+    # and nothing else changes there but the compiled module of tools/setup.py, built in place
+    # (where the editable install imports it from; .gitignore ignores it)
+    after = git_status(TOOLS)
+    assert set(before) <= set(after)
+    new = sorted(set(after) - set(before))
+    assert all(re.fullmatch(r"!! tools/dm2tools/.+\.so", line) for line in new), new
     assert not (TOOLS / "build").exists() and not list(TOOLS.glob("**/*.egg-info"))

@@ -48,6 +48,7 @@ import os
 import time as _time
 import warnings
 from concurrent.futures import ProcessPoolExecutor
+from functools import partial
 
 import numpy as np
 from scipy import ndimage
@@ -55,6 +56,11 @@ from scipy.optimize import leastsq, linear_sum_assignment
 
 from ..rundir import wrap_periodic
 from .base import Dm2Analysis, snapshot_time
+
+try:        # the fit's residual and Jacobian in C (tools/setup.py); else numpy's, the same numbers
+    from . import _lamboseen
+except ImportError:
+    _lamboseen = None
 
 #: r of the largest circumferential velocity of a Lamb-Oseen vortex, in units of r_c
 LAMB_OSEEN_RMAX = 1.1209
@@ -302,9 +308,17 @@ class _LambOseenFit:
     numbers are those of ``scipy.optimize.least_squares(method="lm")`` with those functions,
     which :meth:`fit` reproduces (same MINPACK routine, tolerances, evaluation limit and
     scaling) without its per-evaluation bookkeeping.
+
+    ``residual`` and ``jacobian`` are those of the compiled module ``_lamboseen`` (the same
+    operations in C, bit for bit those of :meth:`residual_numpy` and :meth:`jacobian_numpy`)
+    when it is there and ``compiled`` is not False, else the numpy ones. The compiled
+    ``jacobian`` returns the same buffer at every call (MINPACK's wrapper copies it at once):
+    copy one to keep it past the next call. (The residual is a new array each time: the
+    wrapper keeps the first as MINPACK's working fvec.)
     """
 
-    def __init__(self, dx, dy, u, v, rc0):
+    def __init__(self, dx, dy, u, v, rc0, compiled=None):
+        dx, dy, u, v = (np.ascontiguousarray(a, dtype=np.float64) for a in (dx, dy, u, v))
         self.dx, self.dy, self.u, self.v, self.rc0 = dx, dy, u, v, rc0
         self.n = n = len(dx)
         # the Jacobian by columns (MINPACK's col_deriv: row j = derivatives by p[j]), with
@@ -318,6 +332,17 @@ class _LambOseenFit:
         JT[8, n:] = dy
         self._JT0 = JT
         self._key = None
+        if compiled is None:
+            compiled = _lamboseen is not None
+        elif compiled and _lamboseen is None:
+            raise ImportError("dm2tools.analysis._lamboseen is not built (tools/setup.py)")
+        self.compiled = bool(compiled)
+        if self.compiled:
+            self._c = _lamboseen.Fit(dx, dy, u, v, float(rc0), partial(np.empty, 2 * n),
+                                     JT.copy())
+            self.residual, self.jacobian = self._c.residual, self._c.jacobian
+        else:
+            self.residual, self.jacobian = self.residual_numpy, self.jacobian_numpy
 
     def _terms(self, p):
         key = (p[0], p[1], p[3])
@@ -335,7 +360,8 @@ class _LambOseenFit:
             self._key = key
         return self._t
 
-    def residual(self, p):
+    def residual_numpy(self, p):
+        """The residual [u_model - u, v_model - v] at p (a new array)."""
         rc, rcc, X, Y, negY, X2, Y2, r2, x, negx, nem1, r2pos, large = self._terms(p)
         n = self.n
         if r2pos:
@@ -361,8 +387,9 @@ class _LambOseenFit:
         ov -= self.v
         return out
 
-    def jacobian(self, p):
-        """The Jacobian by columns, (9, 2n): the transpose of :func:`_lamb_oseen_jacobian`."""
+    def jacobian_numpy(self, p):
+        """The Jacobian by columns, (9, 2n): the transpose of :func:`_lamb_oseen_jacobian`
+        (a new array)."""
         rc, rcc, X, Y, negY, X2, Y2, r2, x, negx, nem1, r2pos, large = self._terms(p)
         gam = p[2]
         n = self.n
