@@ -712,13 +712,13 @@ def show_report(args):
         shown = str(path)
     if args.format == "markdown":
         print(fmt_markdown(res, shown))
-        if "impact_scale" in res:
-            import impact_scale    # bench/impact_scale.py
-            print("\n" + impact_scale.fmt_section(res["impact_scale"]))
     else:
         print("\n".join(provenance(res, shown)))
         report(res["runs"], res.get("force_check") or [], res.get("notes") or [],
                res["meta"].get("stat", "min"), "the rounds of each")
+    if "impact_scale" in res:
+        import impact_scale    # bench/impact_scale.py
+        print("\n" + impact_scale.fmt_section(res["impact_scale"]))
     return 0
 
 
