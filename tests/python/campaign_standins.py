@@ -11,7 +11,8 @@ each runs this file (``python campaign_standins.py NAME ARGS``).
   same specimen at the same time is a *clash*, logged, and fails), writes run.json, sleeps,
   then ``complete.json``. With ``STANDIN_DEMO=1`` the folder is a synthetic run that the
   analysis takes (:func:`dm2tools.synthetic.demo_run`, small).
-- ``mpirun -np N`` and ``srun -n N`` exec their command with ``STANDIN_NP=N``.
+- ``mpirun -np N`` and ``srun -n N`` exec their command with ``STANDIN_NP=N`` (and
+  ``STANDIN_BIND=X`` for ``--bind-to X``).
 - ``sbatch [--parsable] [--dependency=afterok:ID[:ID...]] [--array=SPEC] SCRIPT`` prints a job
   ID (``ID;standin`` with --parsable) and, in a process of its own, waits for the jobs it
   depends on (never runs if one failed, as Slurm's DependencyNeverSatisfied), then runs SCRIPT
@@ -98,7 +99,7 @@ def lmp(argv):
     name = out.name
     mode = [k for k in ("resume", "overwrite") if variables.get(k) == "yes"]
     event("start", run=name, seed=seed, v=v, mode=mode, np=os.environ.get("STANDIN_NP"),
-          cwd=os.getcwd(), deck=deck, argv=argv)
+          bind=os.environ.get("STANDIN_BIND"), cwd=os.getcwd(), deck=deck, argv=argv)
     print(f"stand-in lmp: v = {v}, seed {seed}, out {out}")
     if not Path(deck).is_file():
         print(f"ERROR: Cannot open input script {deck}")
@@ -161,16 +162,21 @@ def lmp(argv):
 
 
 def launcher(argv, flags):
-    """``flags``: the options that give the rank count (``-np``, ``-n``, ``--ntasks``)."""
+    """``flags``: the options that give the rank count (``-np``, ``-n``, ``--ntasks``);
+    ``--bind-to X`` is passed on as STANDIN_BIND=X."""
     n, i = None, 0
+    os.environ.pop("STANDIN_BIND", None)
     while i < len(argv) and argv[i].startswith("-"):
         a = argv[i]
         key, _, value = a.partition("=")
-        if key in flags:
+        if key in flags or key == "--bind-to":
             if not value:
                 value = argv[i + 1]
                 i += 1
-            n = value
+            if key == "--bind-to":
+                os.environ["STANDIN_BIND"] = value
+            else:
+                n = value
         i += 1
     if n is None or not argv[i:]:
         print(f"stand-in launcher: usage: {flags[0]} N command ...", file=sys.stderr)

@@ -100,6 +100,8 @@ def test_jobs_run_at_once_and_build_each_specimen_once(site):
     spans = intervals(ev)
     assert sorted(spans) == sorted(f"v{v}_s{s}" for v in (89, 175, 250) for s in (1, 2))
     assert most_at_once(spans.values()) == 2
+    # runs at once are not bound: Open MPI's default binding put every 1-rank mpirun on core 0
+    assert {e["bind"] for e in ev if e["event"] == "start"} == {"none"}
     for v in (89, 175, 250):
         for s in (1, 2):
             run = json.loads((site.camp / f"v{v}_s{s}" / "run.json").read_text())
@@ -137,6 +139,8 @@ def test_jobs_1_runs_one_after_the_other(site):
     local(site, "--seeds", 2, "--velocities", 89, STANDIN_RUN_S="0.3")
     spans = intervals(site.events())
     assert len(spans) == 2 and most_at_once(spans.values()) == 1
+    # one run at a time keeps mpirun's own binding (one rank to a core)
+    assert {e["bind"] for e in site.events() if e["event"] == "start"} == {None}
 
 
 def test_a_failure_does_not_stop_the_other_runs(site):

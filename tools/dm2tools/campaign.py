@@ -86,16 +86,17 @@ class ImpactDeck:
             raise ValueError(f"unknown run mode {mode!r} (resume, overwrite or None)")
         return args
 
-    def command(self, v, seed, out, np=1, lmp="lmp", mpirun="mpirun", mode=None):
+    def command(self, v, seed, out, np=1, lmp="lmp", mpirun="mpirun", mode=None, bind=None):
         """The argv that runs one impact, ``mpirun -np N lmp -in <deck> -var v V -var seed S
         -var out OUT`` (run in :attr:`cwd`; ``out`` absolute; LAMMPS's log before the deck's
         own ``log`` command goes to OUT/log.setup.lammps). ``mode`` ``"resume"`` adds
         ``-var resume yes`` (continue an incomplete run from its last checkpoint),
         ``"overwrite"`` ``-var overwrite yes`` (clear the folder, start afresh): without
-        either the deck refuses a folder that holds a run.json."""
+        either the deck refuses a folder that holds a run.json. ``bind``: ``mpirun --bind-to
+        BIND`` (Open MPI's option; see :data:`CONCURRENT_BIND`)."""
         out = Path(out).resolve()
-        return [mpirun, "-np", str(np), lmp] + self.lmp_args(f"{v:g}", str(seed), str(out),
-                                                             mode)
+        launch = [mpirun] + (["--bind-to", bind] if bind else []) + ["-np", str(np)]
+        return launch + [lmp] + self.lmp_args(f"{v:g}", str(seed), str(out), mode)
 
 
 @dataclass(eq=False)
@@ -162,9 +163,18 @@ def run_mode(out, force=False):
     return "overwrite", "incomplete without checkpoint, to run again from the start"
 
 
-def plan(deck, velocities, seeds, out_root, np=1, lmp="lmp", mpirun="mpirun", force=False):
+#: the binding of runs launched at once (--jobs > 1): Open MPI binds the ranks of each mpirun to
+#: cores from core 0 on (its default for up to 2 ranks), unaware of the other mpiruns, so two
+#: runs of 1 rank both ran on core 0 while core 1 stayed idle (measured: two default specimen
+#: builds took 577 and 589 s at once against 269 s alone). Unbound, the kernel spreads them.
+CONCURRENT_BIND = "none"
+
+
+def plan(deck, velocities, seeds, out_root, np=1, lmp="lmp", mpirun="mpirun", force=False,
+         bind=None):
     """The runs of a campaign: one per (velocity, seed), in out_root/v<V>_s<seed>/, each with
-    the command for its folder's state (:func:`run_mode`), velocity by velocity. For each seed
+    the command for its folder's state (:func:`run_mode`), velocity by velocity (``bind``: see
+    :meth:`ImpactDeck.command`). For each seed
     whose specimen is not finished (:meth:`ImpactDeck.specimen_ready`), its first run to do
     ``builds`` it and the seed's other runs to do are ``after`` that one (see the module's
     docstring)."""
@@ -174,7 +184,7 @@ def plan(deck, velocities, seeds, out_root, np=1, lmp="lmp", mpirun="mpirun", fo
             out = Path(out_root) / f"v{v:g}_s{seed}"
             mode, state = run_mode(out, force)
             cmd = deck.command(v, seed, out, np, lmp, mpirun,
-                               mode=None if mode == "skip" else mode)
+                               mode=None if mode == "skip" else mode, bind=bind)
             runs.append(PlannedRun(v, seed, out, cmd, mode == "skip", state))
     builders = {}
     for r in runs:
@@ -337,7 +347,8 @@ def run_campaign(deck, velocities, seeds, out_root, np=1, lmp="lmp", mpirun="mpi
     commands.
     """
     jobs = resolve_jobs(jobs, np)
-    runs = plan(deck, velocities, seeds, out_root, np, lmp, mpirun, force)
+    runs = plan(deck, velocities, seeds, out_root, np, lmp, mpirun, force,
+                bind=CONCURRENT_BIND if run and jobs > 1 else None)
     for r in runs:
         echo(f"{r.shell(deck.cwd)}    # {r.state}{r.note(deck)}")
     report_dir = Path(report_dir) if report_dir else Path(out_root) / "report"

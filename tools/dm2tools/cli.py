@@ -306,7 +306,9 @@ def build_parser():
                    help="MPI ranks per run (default 1)")
     p.add_argument("--jobs", type=jobs_value, default=None,
                    help="runs at once, each on --np ranks (default 1, one after the other); "
-                        "'auto': the usable cores // --np. A failed run does not stop the "
+                        "'auto': the usable cores // --np. Runs at once are launched with "
+                        "mpirun --bind-to none (Open MPI would put each one's ranks on the "
+                        "same first cores). A failed run does not stop the "
                         "others. With --slurm: the most array tasks running at once (default "
                         "no limit)")
     p.add_argument("--out", help="folder of the validation report, e.g. docs/validation "
