@@ -54,11 +54,7 @@ def read_specimen_data(path):
     """Box, Atoms (sphere: id type diameter density x y z) and the props section (id mol
     temperature) of a specimen's write_data file, by atom ID."""
     lines = Path(path).read_text().splitlines()
-    box = {}
-    for ln in lines[:40]:
-        parts = ln.split()
-        if len(parts) >= 4 and parts[2] in ("xlo", "ylo", "zlo"):
-            box[parts[2][0]] = (float(parts[0]), float(parts[1]))
+    box = run_bench.data_box(lines)
 
     def section(head):
         start = next((i for i, ln in enumerate(lines) if ln.startswith(head)), None)

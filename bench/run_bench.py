@@ -134,14 +134,20 @@ def lattice_cells(n):
     return nx, ny
 
 
-def read_sphere_data(path):
-    """Positions, box of a data file written by write_data (atom_style sphere)."""
-    lines = Path(path).read_text().splitlines()
+def data_box(lines):
+    """{'x': (lo, hi), 'y': ..., 'z': ...} from the header lines of a LAMMPS data file."""
     box = {}
     for ln in lines[:40]:
         parts = ln.split()
         if len(parts) >= 4 and parts[2] in ("xlo", "ylo", "zlo"):
             box[parts[2][0]] = (float(parts[0]), float(parts[1]))
+    return box
+
+
+def read_sphere_data(path):
+    """Positions, box of a data file written by write_data (atom_style sphere)."""
+    lines = Path(path).read_text().splitlines()
+    box = data_box(lines)
     start = next(i for i, ln in enumerate(lines) if ln.startswith("Atoms"))
     style = lines[start].split("#")[-1].strip() if "#" in lines[start] else "sphere"
     if style != "sphere":

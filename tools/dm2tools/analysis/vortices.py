@@ -444,11 +444,15 @@ class _LambOseenFit:
         if not np.all(np.isfinite(self.residual(x0))):
             raise ValueError("Residuals are not finite in the initial point.")
         diag = 1 / np.asarray(x_scale, dtype=np.float64)
-        x, _, info, _, status = leastsq(self.residual, x0.copy(), Dfun=self.jacobian,
-                                        full_output=True, col_deriv=True, ftol=ftol,
-                                        xtol=xtol, gtol=gtol,
-                                        maxfev=max_nfev or 100 * len(x0), factor=100.0,
-                                        diag=diag)
+        # full_output also makes leastsq form the covariance (inv(R) inv(R)^T) after MINPACK
+        # returns; for an ill-conditioned fit its product overflows and numpy warned of it in
+        # every analysis. The covariance is not used (and the fit's numbers do not depend on it)
+        with np.errstate(over="ignore"):
+            x, _, info, _, status = leastsq(self.residual, x0.copy(), Dfun=self.jacobian,
+                                            full_output=True, col_deriv=True, ftol=ftol,
+                                            xtol=xtol, gtol=gtol,
+                                            maxfev=max_nfev or 100 * len(x0), factor=100.0,
+                                            diag=diag)
         return x, info["fvec"], status in _LMDER_SUCCESS
 
 
