@@ -160,9 +160,12 @@ def test_voronoi_grains_are_periodic():
 
 
 def test_fit_is_scipy_least_squares():
-    """The vortex fit calls MINPACK directly (_LambOseenFit.fit); it gives the numbers of
-    scipy.optimize.least_squares(method="lm") with lamb_oseen and _lamb_oseen_jacobian, bit
-    for bit."""
+    """The vortex fit calls MINPACK directly (_LambOseenFit.fit); with its numpy residual and
+    Jacobian it gives the numbers of scipy.optimize.least_squares(method="lm") with lamb_oseen
+    and _lamb_oseen_jacobian bit for bit (the same numpy operations in one process). The
+    compiled residual (the default where it is built) calls the C library's exp, which differs
+    from numpy's AVX-512 exp by up to 1 ulp: it agrees within the tolerance that
+    test_vortex_fit_compiled.py derives (1e-9 of x_scale)."""
     from scipy import optimize
 
     from dm2tools.analysis.vortices import (_background, _lamb_oseen_jacobian, _LambOseenFit,
@@ -184,9 +187,11 @@ def test_fit_is_scipy_least_squares():
 
     ref = optimize.least_squares(residual, p0, method="lm", x_scale=xs,
                                  jac=lambda p: _lamb_oseen_jacobian(dx, dy, p, rc0))
-    p, res, ok = _LambOseenFit(dx, dy, u, v, rc0).fit(p0, xs)
+    p, res, ok = _LambOseenFit(dx, dy, u, v, rc0, compiled=False).fit(p0, xs)
     assert ok == ref.success
     assert np.array_equal(p, ref.x) and np.array_equal(res, ref.fun)
+    pc, resc, okc = _LambOseenFit(dx, dy, u, v, rc0).fit(p0, xs)
+    assert okc == ok and np.all(np.abs(pc - p) <= 1e-9 * np.abs(xs))
     assert rc0 * np.exp(p[3]) == pytest.approx(rc, rel=0.1)
 
 

@@ -5,7 +5,19 @@ tests/python/data/metrics_<case>.json, written by this file's ``main`` with that
 A change of dm2tools.synthetic changes the runs, so these files have to be made again with
 the old code on the new runs: ``python tests/python/test_metrics_unchanged.py write OUT`` with
 the new dm2tools, then ``... analyse OUT`` with the old one on PYTHONPATH; a change of the analysis that changes a number is a change of
-these files, said in its commit."""
+these files, said in its commit.
+
+The stored numbers were made on another machine, so they are compared per metric within a
+tolerance, not bit for bit: numpy picks its exp and its BLAS kernels by CPU (AVX-512 or AVX2,
+OpenBLAS's SkylakeX or Haswell, ...), and the analysis' fits and sums move in their last
+digits. Measured on one machine (Intel Xeon with AVX-512, numpy 2.4.6, 2026-12-21), numpy's full
+dispatch and numpy held to AVX2 (NPY_ENABLE_CPU_FEATURES) against the stored files and each
+other: at most 6 of the 210 values of a case differ, by at most 1.1e-14 relative (front/t0_start,
+an intercept of -1.5e-11 s; the rest below 3e-15). RTOL = 1e-9 is 1e5 times that; a real
+change of the analysis moves a metric by far more (test_a_slip_exceeds_the_tolerance: the
+Lamb-Oseen constant 0.6382 written 0.638, a change of 3e-4, moves the vortex metrics).
+Integers, strings, booleans and None are compared exactly (a vortex count, a verdict).
+"""
 
 import json
 import sys
@@ -32,13 +44,57 @@ def metrics_of(folder, case, write=True):
     return json.dumps(metrics, indent=1).replace(str(path), "<run>")
 
 
+#: relative tolerance of a float metric (see the module's text)
+RTOL = 1e-9
+
+
+def leaves(tree, path=""):
+    """(path, value) of every number, string, boolean and None of a metrics tree."""
+    if isinstance(tree, dict):
+        for key, value in tree.items():
+            yield from leaves(value, f"{path}/{key}")
+    elif isinstance(tree, list):
+        for k, value in enumerate(tree):
+            yield from leaves(value, f"{path}[{k}]")
+    else:
+        yield path, tree
+
+
+def differences(expected, got, rtol=RTOL):
+    """The metrics of ``got`` that are not those of ``expected``: floats beyond rtol of the
+    larger of the two, anything else not equal; a metric missing on either side."""
+    a, b = dict(leaves(expected)), dict(leaves(got))
+    out = [(key, a.get(key, "<missing>"), b.get(key, "<missing>")) for key in a.keys() ^ b.keys()]
+    for key in a.keys() & b.keys():
+        x, y = a[key], b[key]
+        if isinstance(x, float) and isinstance(y, float) and type(x) is type(y):
+            if abs(x - y) > rtol * max(abs(x), abs(y)) or (x != x) != (y != y):
+                out.append((key, x, y))
+        elif type(x) is not type(y) or x != y:
+            out.append((key, x, y))
+    return sorted(out)
+
+
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_metrics_as_before(case, tmp_path):
     expected = json.loads((DATA / f"metrics_{case}.json").read_text())
     got = json.loads(metrics_of(tmp_path, case))
     assert got.keys() == expected.keys()
-    for key in expected:
-        assert got[key] == expected[key], key
+    assert differences(expected, got) == []
+
+
+def test_a_slip_exceeds_the_tolerance(tmp_path, monkeypatch):
+    """The Lamb-Oseen peak constant 0.6382 written 0.638 (a plausible slip, 3e-4): the vortex
+    metrics move beyond RTOL, the rest stay."""
+    from dm2tools.analysis import vortices
+
+    from dm2tools.synthetic import demo_run
+
+    expected = json.loads((DATA / "metrics_demo.json").read_text())
+    demo_run(tmp_path / "demo", **CASES["demo"])     # the run as always, then the slip
+    monkeypatch.setattr(vortices, "LAMB_OSEEN_VMAX", 0.638)
+    diff = differences(expected, json.loads(metrics_of(tmp_path, "demo", write=False)))
+    assert diff and all("vorti" in key for key, _, _ in diff), diff[:5]
 
 
 def main(what, out):

@@ -14,6 +14,12 @@ the box bounds in the dump headers differ by 4e-10 m, the shrink-wrapped y exten
 box, which LAMMPS sets anew when the resumed run starts. Without pair dm2's continuation of
 the checkpoint's step (the damping forces recomputed from full-step velocities), the energy
 series differs by ~1e-6 and the dumps in their 5th digit: the tolerances below catch that.
+
+No assertion depends on when the kill lands. The tests kill a run once its outputs reach a
+checkpoint (step 4000, or the build's first stage), but on a faster or a loaded machine the
+run may be further on, or a kill -9 may lose the tail of a gzip stream: what they assert holds
+whichever checkpoint the resume goes on from (one the killed run listed in checkpoints.txt, or
+the stage its build's .ckpt.vars names), and the resumed outputs equal the straight run's.
 """
 
 import gzip
@@ -121,6 +127,19 @@ def outputs_reach(out, step):
         frames = _last_int(r"^ITEM: TIMESTEP\n(\d+)", _gz_text(out / "dump.lammpstrj.gz")
                            .rsplit("ITEM: TIMESTEP", 1)[0])
     return listed and min(frames, energy, fs, breaks) > step
+
+
+def listed_checkpoints(out):
+    """The steps of the checkpoints the killed run listed in checkpoints.txt (written whole):
+    the resume goes on from one of them."""
+    return {int(s) for s in (out / "checkpoints.txt").read_text().split()}
+
+
+def resumed_step(proc):
+    """The step the resumed deck says it goes on from."""
+    found = re.findall(r"from its checkpoint at step (\d+)", proc.stdout + proc.stderr)
+    assert len(found) == 1, (proc.stdout + proc.stderr)[-3000:]
+    return int(found[0])
 
 
 def run_killed(repo_root, dm2_env, cmd, out, after_step):
@@ -251,9 +270,10 @@ def test_killed_run_resumed_equals_straight_run(repo_root, dm2_env, lmp, spec, n
     assert "holds an incomplete run: -var resume yes continues it" in proc.stdout
     assert sorted(p.name for p in killed.iterdir()) == before
 
+    listed = listed_checkpoints(killed)
     proc = run(repo_root, dm2_env,
                command(lmp, dm2_env, spec, killed, np_, fmtvar + ["-var", "resume", "yes"]))
-    assert f"from its checkpoint at step {KILL_AFTER}" in proc.stdout + proc.stderr
+    assert resumed_step(proc) in listed, (resumed_step(proc), listed)
     assert json.loads((killed / "complete.json").read_text()) == \
         {"complete": True, "last_step": 10000, "resumed": 1}
     assert sorted(p.name for p in killed.iterdir() if not p.name.startswith(".")) == \
@@ -304,6 +324,7 @@ def test_resume_with_other_parameters_is_refused(repo_root, dm2_env, lmp, spec):
     torn = out / f"checkpoint.{last}.restart"
     if not torn.exists():
         torn.write_bytes(b"LAMMPS restart torn by kill -9")
+    listed = listed_checkpoints(out)
     proc = run(repo_root, dm2_env, command(lmp, dm2_env, spec, out, extra=[
         "-var", "resume", "yes", "-var", "v", "90"]), ok=False)
     assert proc.returncode != 0
@@ -311,8 +332,7 @@ def test_resume_with_other_parameters_is_refused(repo_root, dm2_env, lmp, spec):
     assert not (out / "complete.json").exists()
     # with its own parameters it resumes
     proc = run(repo_root, dm2_env, command(lmp, dm2_env, spec, out, extra=["-var", "resume", "yes"]))
-    step = int((proc.stdout + proc.stderr).split("from its checkpoint at step ")[1].split()[0])
-    assert step == 2000
+    assert resumed_step(proc) in listed, (resumed_step(proc), listed)
     assert json.loads((out / "complete.json").read_text())["resumed"] == 1
 
 
@@ -335,12 +355,36 @@ def test_incomplete_run_without_checkpoint(repo_root, dm2_env, lmp, spec):
     assert "holds an incomplete run without a checkpoint: -var overwrite yes" in proc.stdout
 
 
+def assert_same_specimen(a, b):
+    """Two builds' summaries: the same integers (cycles, links, boundary states, broken and
+    formed links), the floats to round-off: a build resumed after a cycle sums its forces in
+    another order (measured: width 5e-13 relative, residual stress maxima 2e-12 GPa, mean
+    stresses 8e-4 Pa; in 3D 1e-13 relative)."""
+    assert a.keys() == b.keys()
+    for key, va in a.items():
+        if key in ("wall_time_s", "resumed_after_stage"):
+            continue
+        if isinstance(va, (bool, str)) or float(va).is_integer():
+            assert b[key] == va, key
+        elif key.endswith("_Pa"):    # mean stresses of ~0.3 MPa: measured 8e-4 Pa apart
+            assert b[key] == pytest.approx(va, abs=0.1), key
+        elif key.endswith("_GPa"):    # residual stresses of ~0.01 GPa: measured 2e-12 GPa
+            assert b[key] == pytest.approx(va, abs=1e-10), key
+        else:
+            assert b[key] == pytest.approx(va, rel=1e-9), key
+
+
+def checkpoint_stage(ckvars):
+    """The stage of a build's checkpoint (its .ckpt.vars is replaced whole, by mv)."""
+    found = re.findall(r"^variable bld_stage equal (\d+)", ckvars.read_text(), re.M)
+    assert len(found) == 1, ckvars.read_text()
+    return int(found[0])
+
+
 def test_killed_build_resumed_equals_straight_build(repo_root, dm2_env, lmp, spec):
-    """build_polycrystal.in killed in its second cycle and resumed from the checkpoint of the
-    first gives the straight build's specimen: the same integers (cycles, links, boundary
-    states, broken and formed links), the floats to round-off (measured: width 5e-13 relative,
-    residual stress maxima 2e-12 GPa, mean stresses 8e-4 Pa; the resumed build sums its forces
-    in another order)."""
+    """build_polycrystal.in killed after the checkpoint of its first cycle (in whichever
+    cycle the kill lands: the test reads the stage of the checkpoint left) and resumed gives
+    the straight build's specimen (assert_same_specimen)."""
     prefix = spec["work"] / "killedbuild"
     base = [lmp, "-nocite", "-in", "build_polycrystal.in", "-log", "none", "-var", "prefix",
             str(prefix), *SMALL[:6]]
@@ -353,10 +397,12 @@ def test_killed_build_resumed_equals_straight_build(repo_root, dm2_env, lmp, spe
         assert proc.poll() is None, "the build ended before its first cycle's checkpoint"
         assert time.time() - t0 < 600
         time.sleep(0.05)
-    time.sleep(1.0)
     kill9(proc, prefix)
     summary = prefix.with_name(prefix.name + "_summary.json")
-    assert not summary.exists()
+    assert not summary.exists(), "the build ended before it was killed"
+    # the stage of the last whole checkpoint (the kill may land in any later cycle)
+    stage = checkpoint_stage(ckvars)
+    assert stage >= 1
     # refused without resume; resumed with it
     out = run(repo_root, dm2_env, base, ok=False)
     assert "is a started build with a checkpoint: -var resume yes continues it" in out.stdout
@@ -364,32 +410,22 @@ def test_killed_build_resumed_equals_straight_build(repo_root, dm2_env, lmp, spe
               ok=False)
     assert "the -var values differ from those the build" in out.stdout
     out = run(repo_root, dm2_env, base + ["-var", "resume", "yes"])
-    assert "resuming" in out.stdout and "after stage 1" in out.stdout
+    assert "resuming" in out.stdout and f"after stage {stage} " in out.stdout
     assert not ckvars.exists(), "the checkpoint was left"
     a = json.loads(spec["spec"].with_name("spec_summary.json").read_text())
     b = json.loads(summary.read_text())
-    assert b["resumed_after_stage"] == 1 and a["resumed_after_stage"] == -1
-    for key, va in a.items():
-        if key in ("wall_time_s", "resumed_after_stage"):
-            continue
-        if isinstance(va, (bool, str)) or float(va).is_integer():
-            assert b[key] == va, key
-        elif key.endswith("_Pa"):    # mean stresses of ~0.3 MPa: measured 8e-4 Pa apart
-            assert b[key] == pytest.approx(va, abs=0.1), key
-        elif key.endswith("_GPa"):    # residual stresses of ~0.01 GPa: measured 2e-12 GPa
-            assert b[key] == pytest.approx(va, abs=1e-10), key
-        else:
-            assert b[key] == pytest.approx(va, rel=1e-9), key
+    assert b["resumed_after_stage"] == stage and a["resumed_after_stage"] == -1
+    assert_same_specimen(a, b)
     # a finished specimen is not built again
     out = run(repo_root, dm2_env, base, ok=False)
     assert "is a finished specimen" in out.stdout and "-var overwrite yes builds it again" in out.stdout
 
 
 def test_killed_3d_build_resumed_equals_straight_build(repo_root, dm2_env, lmp, tmp_path):
-    """build_polycrystal_3d.in (12 x 18 x 12 um) killed in its compaction and resumed from the
-    checkpoint of its placement gives the straight build's specimen exactly (measured: every
-    value of the summary equal; resumed after its last cycle instead, the stresses differ at
-    1e-13 relative, their sums being made in another atom order)."""
+    """build_polycrystal_3d.in (12 x 18 x 12 um) killed after the checkpoint of its placement
+    and resumed gives the straight build's specimen: exactly when resumed from the placement
+    (measured: every value of the summary equal), to round-off when the kill landed after a
+    later cycle's checkpoint (measured 1e-13 relative: the sums run in another atom order)."""
     small = ["-var", "width", "12e-6", "-var", "length", "18e-6", "-var", "seed", "2468"]
 
     def build(prefix, extra=()):
@@ -407,15 +443,18 @@ def test_killed_3d_build_resumed_equals_straight_build(repo_root, dm2_env, lmp, 
         assert proc.poll() is None, "the build ended before its placement's checkpoint"
         assert time.time() - t0 < 600
         time.sleep(0.05)
-    time.sleep(2.0)
     kill9(proc, prefix)
     assert not (tmp_path / "killed_summary.json").exists(), "the build ended before the kill"
+    stage = checkpoint_stage(ckvars)
     out = run(repo_root, dm2_env, build(prefix, ["-var", "resume", "yes"]))
-    assert "after stage 0" in out.stdout
+    assert f"after stage {stage} " in out.stdout
     a = json.loads((tmp_path / "straight_summary.json").read_text())
     b = json.loads((tmp_path / "killed_summary.json").read_text())
-    assert b.pop("resumed_after_stage") == 0 and a.pop("resumed_after_stage") == -1
-    a.pop("wall_time_s")
-    b.pop("wall_time_s")
-    assert a == b
+    assert b["resumed_after_stage"] == stage and a["resumed_after_stage"] == -1
+    if stage == 0:    # from the placement on, the same operations in the same order
+        a.pop("wall_time_s"), b.pop("wall_time_s")
+        a.pop("resumed_after_stage"), b.pop("resumed_after_stage")
+        assert a == b
+    else:
+        assert_same_specimen(a, b)
     assert not ckvars.exists()

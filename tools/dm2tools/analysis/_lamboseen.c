@@ -4,11 +4,14 @@
  *
  * Every number is computed with the same IEEE double operations, in the same order, as the
  * numpy code of _LambOseenFit.residual_numpy / jacobian_numpy (the reference; see the
- * comments at each line), so the results are bit for bit the same: numpy's float64 exp and
- * expm1 call the C library's exp and expm1 on this platform (tests/python compare the two),
- * and the module is compiled with -ffp-contract=off (no fused multiply-add) and without any
- * -ffast-math. The only difference is speed: no per-operation array overhead, and the
- * residual and Jacobian are written into buffers given once (see Fit below).
+ * comments at each line), compiled with -ffp-contract=off (no fused multiply-add) and without
+ * any -ffast-math. exp and expm1 are the C library's; numpy's are the C library's where it
+ * uses them and its own AVX-512 routines where the CPU has AVX-512, within 1 ulp of them. So
+ * the two agree to round-off, within the tolerances tests/python/test_vortex_fit_compiled.py
+ * derives from the measured differences (1e-13 relative for the residual and the Jacobian),
+ * and bit for bit where numpy uses the C library's exp. The difference is speed: no
+ * per-operation array overhead, and the residual and Jacobian are written into buffers given
+ * once (see Fit below).
  *
  * Fit(dx, dy, u, v, rc0, new_out, jac): dx, dy, u, v 1-D contiguous float64 of length n;
  * new_out() returns a new writable contiguous float64 array of 2n values (np.empty); jac a

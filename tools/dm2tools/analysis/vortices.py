@@ -310,8 +310,9 @@ class _LambOseenFit:
     scaling) without its per-evaluation bookkeeping.
 
     ``residual`` and ``jacobian`` are those of the compiled module ``_lamboseen`` (the same
-    operations in C, bit for bit those of :meth:`residual_numpy` and :meth:`jacobian_numpy`)
-    when it is there and ``compiled`` is not False, else the numpy ones. The compiled
+    operations in C, those of :meth:`residual_numpy` and :meth:`jacobian_numpy` to round-off:
+    the C library's exp against numpy's, which is numpy's own AVX-512 code on CPUs that have
+    it, within 1 ulp) when it is there and ``compiled`` is not False, else the numpy ones. The compiled
     ``jacobian`` returns the same buffer at every call (MINPACK's wrapper copies it at once):
     copy one to keep it past the next call. (The residual is a new array each time: the
     wrapper keeps the first as MINPACK's working fvec.)
