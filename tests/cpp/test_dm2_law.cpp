@@ -875,6 +875,89 @@ TEST(Dm2Yield, PlateauWorkIsDissipated)
   }
 }
 
+// A link whose two elements are at different temperatures. The law takes one temperature per
+// pair (PairState::temp); pair dm2 makes it from the elements' temperatures with
+// pair_temperature() (dm2_kernels.h), in pair_state() for the general law and in the pair loop
+// for the inline case's yield test. The documented rule (doc/pair_dm2.rst, Tension yield) is the
+// mean, T = (T_i + T_j) / 2. These tests check that rule and the yield force of the pair made
+// with it as pair dm2 makes it; the same pair inside LAMMPS (both call sites of the pair style):
+// tests/python/test_yield_temperature.py.
+
+TEST(Dm2Yield, PairTemperatureIsTheMeanOfItsElements)
+{
+  // exact: the sums and their halves are exact in binary for these values. A rule that takes
+  // one element's temperature, the hotter or the colder gives 200 or 800 for the first two
+  EXPECT_EQ(pair_temperature(200.0, 800.0), 500.0);
+  EXPECT_EQ(pair_temperature(800.0, 200.0), 500.0);
+  EXPECT_EQ(pair_temperature(0.0, 1000.0), 500.0);
+  EXPECT_EQ(pair_temperature(1356.0, 0.0), 678.0);
+  EXPECT_EQ(pair_temperature(300.0, 300.0), 300.0);
+}
+
+TEST(Dm2Yield, LinkOfTwoTemperaturesYieldsAtTheirMean)
+{
+  const Coeffs c = yield_coeffs();    // tmelt = 1000 K
+  const double tcold = 200.0, thot = 800.0;
+  const double f0 = tension(c, c.rs);    // the 0 K yield force, Eq. 5 at rs
+  // Fig. 3b at the mean temperature 500 K: f0 / 2. The values other rules would give: the
+  // colder element's (min) 0.8 f0, the hotter element's (max) 0.2 f0
+  const double cap = f0 * (1.0 - 0.5 * (tcold + thot) / c.tmelt);
+  const double wrong[] = {f0 * (1.0 - tcold / c.tmelt), f0 * (1.0 - thot / c.tmelt)};
+  // tolerance 1e-12 cap: on the plateau the law returns its yield force itself, fys (1 - T /
+  // tmelt), whose fys (the integer-power Eq. 5 at rs) and factor differ from the test's pow()
+  // form by a few ulps (~1e-15 relative; it holds at 2e-15 cap); the wrong rules are 0.6 cap away
+  const double tol = 1e-12 * cap;
+  for (double w : wrong) ASSERT_GT(std::fabs(w - cap), 1e11 * tol);
+  const double ry = bisect_root(c, cap);    // where the elastic tension reaches the cap
+  ASSERT_LT(ry, c.rs);
+
+  // i the colder element, then the hotter one
+  for (const auto &tij : {std::make_pair(tcold, thot), std::make_pair(thot, tcold)}) {
+    // the pair's temperature as pair dm2 makes it (pair_state(): s.temp = pair_temperature())
+    const double temp = pair_temperature(tij.first, tij.second);
+    // the inline case's yield test with the pair loop's lambda (pair_dm2.cpp, temperature_ij):
+    // a tension between the cap at the mean and the cap at the colder element is above yield
+    auto temperature_ij = [&] { return pair_temperature(tij.first, tij.second); };
+    EXPECT_TRUE(below_yield(c, -0.9 * cap, temperature_ij));
+    EXPECT_FALSE(below_yield(c, -1.1 * cap, temperature_ij)) << "Ti " << tij.first;
+    EXPECT_FALSE(below_yield(c, -0.5 * (cap + wrong[0]), temperature_ij)) << "Ti " << tij.first;
+
+    // load the link from r0 to 1.2 r0 (past rs, short of rmax) in steps of 0.001 r0, through
+    // compute_pair (the inline central case while elastic, the general law on the plateau)
+    double hist[NHIST] = {1.0};
+    int on_plateau = 0;
+    for (int k = 0; k <= 200; ++k) {
+      const double r = c.r0 * (1.0 + 0.001 * k);
+      PairState s = make_state(NH, r);
+      s.temp = temp;
+      PairResult out;
+      compute_pair(c, s, hist, out);
+      ASSERT_EQ(out.linked, 1);
+      const double fexp = std::min(tension(c, r), cap);
+      // elastic part: 1e-12 fpre as in PlateauCapUnloadingAndTemperature (pow round-off)
+      EXPECT_NEAR(-out.fcentral, fexp, r < ry ? 1e-12 * c.fpre : tol)
+          << "Ti " << tij.first << " Tj " << tij.second << " r/r0 " << r / c.r0;
+      if (r <= ry) continue;
+      ++on_plateau;
+      // on the plateau: the force on i along n is the cap at the mean temperature, not the
+      // yield force at either element's temperature (nor at the hotter or the colder)
+      EXPECT_NEAR(dot(v3(out.f), NH), cap, tol) << "Ti " << tij.first << " r/r0 " << r / c.r0;
+      for (double w : wrong) EXPECT_GT(std::fabs(-out.fcentral - w), 0.5 * std::fabs(w - cap));
+      // the plastic stretch puts the elastic length at ry, where the tension is the cap
+      EXPECT_NEAR(hist[H_DPL], r - ry, 1e-12 * c.r0) << "Ti " << tij.first;
+    }
+    // the plateau starts at ry ~ 1.02 r0: 180 of the 201 steps are on it
+    EXPECT_GT(on_plateau, 150);
+    // and at rest on it the general law (start of a run) gives the same force
+    PairState s = make_state(NH, 1.2 * c.r0);
+    s.temp = temp;
+    s.setup = SETUP_START;
+    PairResult out;
+    compute_pair(c, s, hist, out);
+    EXPECT_NEAR(-out.fcentral, cap, tol);
+  }
+}
+
 // ================================================================================================
 // 7. Angular momentum of the pair
 
