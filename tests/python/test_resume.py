@@ -132,7 +132,7 @@ def outputs_reach(out, step):
 def listed_checkpoints(out):
     """The steps of the checkpoints the killed run listed in checkpoints.txt (written whole):
     the resume goes on from one of them."""
-    return {int(s) for s in (out / "checkpoints.txt").read_text().split()}
+    return {int(s) for s in (out / "checkpoints.txt").read_text().split() if s.isdigit()}
 
 
 def resumed_step(proc):
