@@ -14,7 +14,8 @@ digits. Measured on one machine (Intel Xeon with AVX-512, numpy 2.4.6, 2026-12-2
 dispatch and numpy held to AVX2 (NPY_ENABLE_CPU_FEATURES) against the stored files and each
 other: at most 6 of the 210 values of a case differ, by at most 1.1e-14 relative (front/t0_start,
 an intercept of -1.5e-11 s; the rest below 3e-15). RTOL = 1e-9 is 1e5 times that; a real
-change of the analysis moves a metric by far more (test_a_slip_exceeds_the_tolerance: the
+change of the analysis moves a metric by far more (dm2tools.compare.RTOL, the tolerance of
+``dm2 compare``) (test_a_slip_exceeds_the_tolerance: the
 Lamb-Oseen constant 0.6382 written 0.638, a change of 3e-4, moves the vortex metrics).
 Integers, strings, booleans and None are compared exactly (a vortex count, a verdict).
 """
@@ -24,6 +25,8 @@ import sys
 from pathlib import Path
 
 import pytest
+
+from dm2tools.compare import RTOL, differences
 
 DATA = Path(__file__).resolve().parent / "data"
 
@@ -42,37 +45,6 @@ def metrics_of(folder, case, write=True):
         demo_run(path, **CASES[case])
     metrics = analyze_run(path).metrics
     return json.dumps(metrics, indent=1).replace(str(path), "<run>")
-
-
-#: relative tolerance of a float metric (see the module's text)
-RTOL = 1e-9
-
-
-def leaves(tree, path=""):
-    """(path, value) of every number, string, boolean and None of a metrics tree."""
-    if isinstance(tree, dict):
-        for key, value in tree.items():
-            yield from leaves(value, f"{path}/{key}")
-    elif isinstance(tree, list):
-        for k, value in enumerate(tree):
-            yield from leaves(value, f"{path}[{k}]")
-    else:
-        yield path, tree
-
-
-def differences(expected, got, rtol=RTOL):
-    """The metrics of ``got`` that are not those of ``expected``: floats beyond rtol of the
-    larger of the two, anything else not equal; a metric missing on either side."""
-    a, b = dict(leaves(expected)), dict(leaves(got))
-    out = [(key, a.get(key, "<missing>"), b.get(key, "<missing>")) for key in a.keys() ^ b.keys()]
-    for key in a.keys() & b.keys():
-        x, y = a[key], b[key]
-        if isinstance(x, float) and isinstance(y, float) and type(x) is type(y):
-            if abs(x - y) > rtol * max(abs(x), abs(y)) or (x != x) != (y != y):
-                out.append((key, x, y))
-        elif type(x) is not type(y) or x != y:
-            out.append((key, x, y))
-    return sorted(out)
 
 
 @pytest.mark.parametrize("case", sorted(CASES))

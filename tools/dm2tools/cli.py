@@ -228,6 +228,12 @@ def slurm_time(text):
         raise argparse.ArgumentTypeError(str(err)) from None
 
 
+def cmd_compare(args):
+    from .compare import main as compare_main
+
+    return compare_main(args)
+
+
 def build_parser():
     ap = argparse.ArgumentParser(
         prog="dm2", description="Analysis of DM2 shock-impact runs (Yano & Horie, PRB 59, "
@@ -365,6 +371,20 @@ def build_parser():
         p.add_argument("run", help="run directory")
         common(p, [name])
         p.set_defaults(func=cmd_single)
+
+    from .compare import RTOL
+    p = sub.add_parser("compare", help="two analyses of one run, metric by metric (another "
+                                       "machine's, another version's)",
+                       description="Compare two metrics.json (files, or run or report folders "
+                                   "holding one): every float metric within --rtol relative, "
+                                   "everything else equal, every validation verdict equal. "
+                                   "Exit status 0 if so, 1 if not.")
+    p.add_argument("a", help="metrics.json, or a folder with it (or with analysis/metrics.json)")
+    p.add_argument("b", help="the same of the other analysis")
+    p.add_argument("--rtol", type=float, default=RTOL,
+                   help=f"relative tolerance of a float metric (default {RTOL:g}: the "
+                        "agreement between CPUs, doc/model.md)")
+    p.set_defaults(func=cmd_compare)
 
     from .movie import add_parser as add_movie_parser
     add_movie_parser(sub, partial)
