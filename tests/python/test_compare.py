@@ -80,3 +80,18 @@ def test_cli_exit_status(tmp_path, capsys):
     (tmp_path / "empty").mkdir()
     assert cli.main(["compare", str(a), str(tmp_path / "empty")]) == 1
     assert "no metrics.json in it or in its analysis/" in capsys.readouterr().err
+
+
+def test_a_report_is_compared_by_its_own_verdicts():
+    """A report's metrics.json (runs, verdicts): its verdicts as written, its command, date,
+    commit and run paths left out."""
+    report = {"command": "dm2 analyze a", "generated": "2026-12-21T17:00:00+00:00",
+              "git": "abc", "runs": [copy.deepcopy(METRICS)],
+              "verdicts": {"R2@89:x": {"status": "within"}}, "mean": 1.0}
+    other = copy.deepcopy(report)
+    other.update(command="dm2 analyze b", generated="2026-12-22T00:00:00+00:00", git="def")
+    other["runs"][0]["run"] = "/elsewhere"
+    res = compare(report, other)
+    assert res["differences"] == [] and res["verdicts"] == 1 and res["verdicts_differ"] == []
+    other["verdicts"]["R2@89:x"]["status"] = "outside"
+    assert compare(report, other)["verdicts_differ"] == ["R2@89:x"]

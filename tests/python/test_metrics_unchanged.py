@@ -13,9 +13,9 @@ OpenBLAS's SkylakeX or Haswell, ...), and the analysis' fits and sums move in th
 digits. Measured on one machine (Intel Xeon with AVX-512, numpy 2.4.6, 2026-12-21), numpy's full
 dispatch and numpy held to AVX2 (NPY_ENABLE_CPU_FEATURES) against the stored files and each
 other: at most 6 of the 210 values of a case differ, by at most 1.1e-14 relative (front/t0_start,
-an intercept of -1.5e-11 s; the rest below 3e-15). RTOL = 1e-9 is 1e5 times that; a real
-change of the analysis moves a metric by far more (dm2tools.compare.RTOL, the tolerance of
-``dm2 compare``) (test_a_slip_exceeds_the_tolerance: the
+an intercept of -1.5e-11 s; the rest below 3e-15). RTOL = 1e-8 (dm2tools.compare.RTOL, the
+tolerance of ``dm2 compare`` between machines: the vortex fits' own convergence tolerance) is
+1e6 times that; a real change of the analysis moves a metric by far more (test_a_slip_exceeds_the_tolerance: the
 Lamb-Oseen constant 0.6382 written 0.638, a change of 3e-4, moves the vortex metrics).
 Integers, strings, booleans and None are compared exactly (a vortex count, a verdict).
 """

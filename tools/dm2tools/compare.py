@@ -18,8 +18,12 @@ import math
 from pathlib import Path
 
 #: relative tolerance of a float metric between two machines (doc/model.md, "Reproducibility
-#: across machines": measured 1.1e-14 on the synthetic runs and MEASURED_RUN on a real one)
-RTOL = 1e-9
+#: across machines"). The vortex fits stop within their convergence tolerance (xtol = 1e-8) of
+#: a minimum, so two fits that differ by round-off agree to about that, and so do the metrics
+#: made of them; the rest of the analysis agrees to ~1e-14. Measured on the 89 m/s run of seed
+#: 12345: 1.5e-14 between numpy's AVX-512 and AVX2 code, 1.2e-11 between the compiled fit and
+#: numpy's AVX-512 exp (tests/python/test_metrics_unchanged.py: 1.1e-14 on the synthetic runs)
+RTOL = 1e-8
 
 
 def leaves(tree, path=""):
@@ -47,9 +51,9 @@ def differences(expected, got, rtol=RTOL, ignore=()):
     """The leaves of ``got`` that are not those of ``expected``, sorted by path, as (path,
     expected value, got value): floats beyond ``rtol`` of the larger of the two, anything else
     not equal, a leaf missing on either side ("<missing>"). Paths starting with one of
-    ``ignore`` are left out."""
-    a = {k: v for k, v in leaves(expected) if not k.startswith(tuple(ignore))}
-    b = {k: v for k, v in leaves(got) if not k.startswith(tuple(ignore))}
+    ``ignore`` (and, with any ``ignore``, a report's run paths) are left out."""
+    a = {k: v for k, v in leaves(expected) if not (ignore and ignored(k, ignore))}
+    b = {k: v for k, v in leaves(got) if not (ignore and ignored(k, ignore))}
     out = [(k, a.get(k, "<missing>"), b.get(k, "<missing>")) for k in a.keys() ^ b.keys()]
     for key in a.keys() & b.keys():
         x, y = a[key], b[key]
@@ -73,15 +77,28 @@ def largest_float_difference(expected, got):
     return best
 
 
+def is_report(metrics):
+    """Whether a metrics tree is a report's (runs, verdicts, ...) rather than one run's."""
+    return isinstance(metrics.get("runs"), list) and isinstance(metrics.get("verdicts"), dict)
+
+
 def verdicts(metrics):
-    """{check key: status} of the validation checks on one run's metrics."""
+    """{check key: status} of the validation checks: a report's own, or those of one run's
+    metrics."""
+    if is_report(metrics):
+        return {key: vd["status"] for key, vd in metrics["verdicts"].items()}
     from .validation import by_velocity, evaluate_all
 
     return {key: vd["status"] for key, vd in evaluate_all(by_velocity([metrics])).items()}
 
 
-#: leaves that are not results: the run folder's path
-IGNORE = ("/run",)
+#: leaves that are not results: a run folder's path, a report's command line, date and commit
+IGNORE = ("/run", "/command", "/generated", "/git")
+
+
+def ignored(path, ignore=IGNORE):
+    """Whether a leaf's path is one of ``ignore`` or a run's path inside a report."""
+    return path.startswith(tuple(ignore)) or path.endswith("/run")
 
 
 def load(path):
