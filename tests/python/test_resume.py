@@ -252,11 +252,13 @@ def compare(straight, resumed, fmt="binary"):
 
 
 @pytest.mark.parametrize("np_,fmt", [(1, "binary"), (2, "binary"), (1, "text")])
-def test_killed_run_resumed_equals_straight_run(repo_root, dm2_env, lmp, spec, np_, fmt):
+def test_killed_run_resumed_equals_straight_run(repo_root, dm2_env, lmp, spec, np_, fmt,
+                                               tmp_path):
     straight = spec["work"] / f"straight{np_}{fmt}"
-    killed = spec["work"] / f"killed{np_}{fmt}"
+    killed = tmp_path / f"killed{np_}{fmt}"
     fmtvar = ["-var", "dump_format", fmt]
-    run(repo_root, dm2_env, command(lmp, dm2_env, spec, straight, np_, fmtvar))
+    if not straight.is_dir():    # once per session (a test repeated in it reuses the run)
+        run(repo_root, dm2_env, command(lmp, dm2_env, spec, straight, np_, fmtvar))
     assert json.loads((straight / "complete.json").read_text()) == \
         {"complete": True, "last_step": 10000, "resumed": 0}
     assert not list(straight.glob("checkpoint.*")), "checkpoints left after the run"
@@ -287,8 +289,8 @@ def test_killed_run_resumed_equals_straight_run(repo_root, dm2_env, lmp, spec, n
     assert abs((p1 - p0) - impulse) < 1e-9 * abs(p0), (p0, p1, impulse)
 
 
-def test_run_folder_guard(repo_root, dm2_env, lmp, spec):
-    out = spec["work"] / "guard"
+def test_run_folder_guard(repo_root, dm2_env, lmp, spec, tmp_path):
+    out = tmp_path / "guard"
     short = ["-var", "tend", "2e-9"]
     run(repo_root, dm2_env, command(lmp, dm2_env, spec, out, extra=short))
     first = (out / "run.json").read_text()
@@ -310,13 +312,13 @@ def test_run_folder_guard(repo_root, dm2_env, lmp, spec):
     assert json.loads((out / "run.json").read_text())["dt"] == 5e-12
     assert json.loads((out / "complete.json").read_text())["last_step"] == 400
     # an empty folder has nothing to resume
-    proc = run(repo_root, dm2_env, command(lmp, dm2_env, spec, spec["work"] / "empty", extra=[
+    proc = run(repo_root, dm2_env, command(lmp, dm2_env, spec, tmp_path / "empty", extra=[
         "-var", "resume", "yes"]), ok=False)
     assert "holds no run to resume (no run.json)" in proc.stdout
 
 
-def test_resume_with_other_parameters_is_refused(repo_root, dm2_env, lmp, spec):
-    out = spec["work"] / "other"
+def test_resume_with_other_parameters_is_refused(repo_root, dm2_env, lmp, spec, tmp_path):
+    out = tmp_path / "other"
     run_killed(repo_root, dm2_env, command(lmp, dm2_env, spec, out), out, 2000)
     # a checkpoint torn by a kill (written at the step of the last energy row, the kill before
     # the deck listed it in checkpoints.txt) is passed over for the last listed one
@@ -336,8 +338,8 @@ def test_resume_with_other_parameters_is_refused(repo_root, dm2_env, lmp, spec):
     assert json.loads((out / "complete.json").read_text())["resumed"] == 1
 
 
-def test_incomplete_run_without_checkpoint(repo_root, dm2_env, lmp, spec):
-    out = spec["work"] / "nockpt"
+def test_incomplete_run_without_checkpoint(repo_root, dm2_env, lmp, spec, tmp_path):
+    out = tmp_path / "nockpt"
     run_killed_at_start = command(lmp, dm2_env, spec, out, extra=["-var", "checkpoint_ns", "0"])
     proc = subprocess.Popen(run_killed_at_start, cwd=repo_root / "inputs", env=dm2_env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
@@ -381,11 +383,11 @@ def checkpoint_stage(ckvars):
     return int(found[0])
 
 
-def test_killed_build_resumed_equals_straight_build(repo_root, dm2_env, lmp, spec):
+def test_killed_build_resumed_equals_straight_build(repo_root, dm2_env, lmp, spec, tmp_path):
     """build_polycrystal.in killed after the checkpoint of its first cycle (in whichever
     cycle the kill lands: the test reads the stage of the checkpoint left) and resumed gives
     the straight build's specimen (assert_same_specimen)."""
-    prefix = spec["work"] / "killedbuild"
+    prefix = tmp_path / "killedbuild"
     base = [lmp, "-nocite", "-in", "build_polycrystal.in", "-log", "none", "-var", "prefix",
             str(prefix), *SMALL[:6]]
     proc = subprocess.Popen(base, cwd=repo_root / "inputs", env=dm2_env,
@@ -421,7 +423,7 @@ def test_killed_build_resumed_equals_straight_build(repo_root, dm2_env, lmp, spe
     assert "is a finished specimen" in out.stdout and "-var overwrite yes builds it again" in out.stdout
 
 
-def test_killed_3d_build_resumed_equals_straight_build(repo_root, dm2_env, lmp, tmp_path):
+def test_killed_3d_build_resumed_equals_straight_build(repo_root, dm2_env, lmp, spec, tmp_path):
     """build_polycrystal_3d.in (12 x 18 x 12 um) killed after the checkpoint of its placement
     and resumed gives the straight build's specimen: exactly when resumed from the placement
     (measured: every value of the summary equal), to round-off when the kill landed after a
@@ -432,7 +434,9 @@ def test_killed_3d_build_resumed_equals_straight_build(repo_root, dm2_env, lmp, 
         return [lmp, "-nocite", "-in", "build_polycrystal_3d.in", "-log", "none", "-var",
                 "prefix", str(prefix), *extra, *small]
 
-    run(repo_root, dm2_env, build(tmp_path / "straight"))
+    straight = spec["work"] / "straight3d"
+    if not straight.with_name("straight3d_summary.json").is_file():    # once per session
+        run(repo_root, dm2_env, build(straight))
     prefix = tmp_path / "killed"
     proc = subprocess.Popen(build(prefix), cwd=repo_root / "inputs", env=dm2_env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
@@ -448,7 +452,7 @@ def test_killed_3d_build_resumed_equals_straight_build(repo_root, dm2_env, lmp, 
     stage = checkpoint_stage(ckvars)
     out = run(repo_root, dm2_env, build(prefix, ["-var", "resume", "yes"]))
     assert f"after stage {stage} " in out.stdout
-    a = json.loads((tmp_path / "straight_summary.json").read_text())
+    a = json.loads(straight.with_name("straight3d_summary.json").read_text())
     b = json.loads((tmp_path / "killed_summary.json").read_text())
     assert b["resumed_after_stage"] == stage and a["resumed_after_stage"] == -1
     if stage == 0:    # from the placement on, the same operations in the same order
