@@ -11,6 +11,7 @@ stops naming the elements and the step, exit code not 0) and the compression tim
 """
 
 import re
+import shutil
 import subprocess
 
 import numpy as np
@@ -407,7 +408,22 @@ BUILD2 = [
     ("rs_anneal", "1.02e-6", "rs_anneal must be in (r0, rmax]"),
     ("t_settle", "-1", "t_settle must be >= 0 s (got -1)"),
     ("stop_after", "compact", "stop_after must be none or place (got compact)"),
-    ("width", "abc", "If command boolean can only operate on numbers"),
+    # a text or a number beyond a double where a number is expected: refused by
+    # tools/dm2tools/deck.py before LAMMPS' if sees it (LAMMPS has no test of a number)
+    ("width", "abc", "width must be a number: digits with an optional minus sign, decimal point "
+                     "and exponent, such as 96e-6 (got abc)"),
+    ("width", "1e400", "width must be a number within the range of a double (0, or 2.2e-308 to "
+                       "1.8e308 in magnitude), such as 96e-6 (got 1e400)"),
+    ("dt", "1e-400", "dt must be a number within the range of a double"),
+    ("seed", "abc", "seed must be a number: digits with an optional minus sign, decimal point and "
+                    "exponent, such as 12345 (got abc)"),
+    ("seed", "+5", "seed must be a number: digits with an optional minus sign"),
+    ("rate", "1e6/s", "rate must be a number: digits with an optional minus sign, decimal point "
+                      "and exponent, such as 1.0e6 (got 1e6/s)"),
+    ("t_hold", "1,5e-9", "t_hold must be a number"),
+    ("rs_anneal", "1e400", "rs_anneal must be a number within the range of a double"),
+    ("alpha", "abc", "alpha must be a number: digits with an optional minus sign, decimal point "
+                     "and exponent, such as 54.23e-3 (got abc)"),    # copper.in's, -var'd
 ]
 BUILD2 += [
     ("resume", "maybe", "resume must be yes or no, got maybe"),
@@ -426,6 +442,13 @@ BUILD3 = [
     ("dt", "-1e-11", "dt must be > 0 s (got -1e-11)"),
     ("relax_width", "maybe", "relax_width must be yes or no (got maybe)"),
     ("stop_after", "compact", "stop_after must be none or place (got compact)"),
+    ("width", "abc", "width must be a number: digits with an optional minus sign, decimal point "
+                     "and exponent, such as 18e-6 (got abc)"),
+    ("depth", "1e400", "depth must be a number within the range of a double (0, or 2.2e-308 to "
+                       "1.8e308 in magnitude), such as -1 (got 1e400)"),
+    ("phi_place", "0.5.8", "phi_place must be a number: digits with an optional minus sign"),
+    ("rmax_build", "1e-400", "rmax_build must be a number within the range of a double"),
+    ("cycles_max", "three", "cycles_max must be a number"),
 ]
 
 
@@ -443,8 +466,7 @@ def test_builder_variables_checked(dm2_env, lmp, repo_root, tmp_path, deckname, 
                           stderr=subprocess.STDOUT, text=True, timeout=120)
     assert proc.returncode != 0, proc.stdout[-2000:]
     assert "ERROR" in proc.stdout and message in proc.stdout, proc.stdout[-2000:]
-    if "If command" not in message:
-        assert f"ERROR: {deckname}.in: {var} " in proc.stdout
+    assert f"ERROR: {deckname}.in: {var} " in proc.stdout
     assert list(tmp_path.iterdir()) == [], "a file was written before the check"
 
 
@@ -478,6 +500,27 @@ IMPACT = [
     ("kt_v", "-1", "kt_v, mu_v, gammay_v and gammares_v must be >= 0"),
     ("rs_v", "1.02e-6", "rs_v must be in (r0, rmax] = (1e-06, 1.01e-06] m, got 1.02e-6"),
     ("dim", "4", "dim must be 2 or 3 (got 4)"),
+    # not a number, or beyond a double (tools/dm2tools/deck.py, before LAMMPS sees them)
+    ("v", "abc", "v must be a number: digits with an optional minus sign, decimal point and "
+                 "exponent, such as 89.0, got abc"),
+    ("v", "1e400", "v must be a number within the range of a double (0, or 2.2e-308 to 1.8e308 in "
+                   "magnitude), such as 89.0, got 1e400"),
+    ("dt", "1e-400", "dt must be a number within the range of a double (0, or 2.2e-308 to "
+                     "1.8e308 in magnitude), such as 1.0e-11, got 1e-400"),
+    ("dim", "two", "dim must be a number: digits with an optional minus sign, decimal point and "
+                   "exponent, such as 2, got two"),
+    ("checkpoint_ns", "1e400", "checkpoint_ns must be a number within the range of a double"),
+    ("gzip", "fast", "gzip must be a number: digits with an optional minus sign"),
+    ("kt_v", "5e10N", "kt_v must be a number: digits with an optional minus sign"),
+    ("shear", "yes", "shear must be a number: digits with an optional minus sign"),
+    ("tmelt", "abc", "tmelt must be a number: digits with an optional minus sign, decimal point "
+                     "and exponent, such as 1358.0, got abc"),
+    # the builder's variables, which impact.in passes on to the builder it may run
+    ("width", "abc", "width must be a number: digits with an optional minus sign"),
+    ("length", "1e400", "length must be a number within the range of a double"),
+    # tmelt (copper.in's) at or below 0: no material (at or below T0: a warning, below)
+    ("tmelt", "0", "tmelt (melting point, copper.in) must be > 0 K, got 0"),
+    ("tmelt", "-1358", "tmelt (melting point, copper.in) must be > 0 K, got -1358"),
 ]
 
 
@@ -491,6 +534,84 @@ def test_impact_variables_checked(dm2_env, lmp, repo_root, tmp_path, var, value,
     assert proc.returncode != 0, proc.stdout[-2000:]
     assert f"ERROR: impact.in: {message}" in proc.stdout, proc.stdout[-2000:]
     assert list(tmp_path.iterdir()) == [], "a file was written before the check"
+
+
+def deck_run(lmp, env, cwd, deck, *variables, timeout=300, options=()):
+    """lmp -in deck -var ... in cwd, stdout and stderr together."""
+    cmd = [lmp, "-nocite", "-in", str(deck), "-log", "none", *options]
+    for name, value in zip(variables[::2], variables[1::2]):
+        cmd += ["-var", name, str(value)]
+    return subprocess.run(cmd, cwd=cwd, env=env, stdout=subprocess.PIPE,
+                          stderr=subprocess.STDOUT, text=True, timeout=timeout)
+
+
+# copper's values from copper.in alone: a file not found stops the deck, naming the path and
+# -var copper (there is no other set of values)
+COPPER_ADVICE = ("-var copper PATH names it (the project has inputs/copper.in); there is no other "
+                 "set of copper values")
+
+
+@pytest.mark.parametrize("deckname", ["build_polycrystal", "build_polycrystal_3d", "impact"])
+def test_copper_file_given_not_found(dm2_env, lmp, repo_root, tmp_path, deckname):
+    missing = tmp_path / "nowhere" / "copper.in"
+    proc = deck_run(lmp, dm2_env, repo_root / "inputs", f"{deckname}.in", "copper", missing,
+                    "prefix", tmp_path / "p", "out", tmp_path / "run", "specimen",
+                    tmp_path / "spec")
+    assert proc.returncode != 0, proc.stdout[-2000:]
+    assert (f"ERROR: {deckname}.in: the copper parameter file {missing} (-var copper {missing}) "
+            f"is not found (no file {missing}): {COPPER_ADVICE}") in proc.stdout, \
+        proc.stdout[-2000:]
+    assert list(tmp_path.iterdir()) == [], "a file was written before the check"
+
+
+@pytest.mark.parametrize("deckname", ["build_polycrystal", "build_polycrystal_3d", "impact"])
+def test_copper_file_beside_the_deck_missing(dm2_env, lmp, repo_root, tmp_path, deckname):
+    """The deck alone in a folder, run from there without -var copper: copper.in is looked for
+    beside it (not found: refused; the builders once built with inline values instead)."""
+    deck = tmp_path / f"{deckname}.in"
+    shutil.copy(repo_root / "inputs" / f"{deckname}.in", deck)
+    proc = deck_run(lmp, dm2_env, tmp_path, deck.name, "prefix", "p", "out", "run")
+    assert proc.returncode != 0, proc.stdout[-2000:]
+    assert (f"ERROR: {deckname}.in: the copper parameter file copper.in is not found beside the "
+            f"deck {deck} (no file {tmp_path / 'copper.in'}): {COPPER_ADVICE}") in proc.stdout, \
+        proc.stdout[-2000:]
+    assert list(tmp_path.iterdir()) == [deck], "a file was written before the check"
+
+
+def test_builder_takes_copper_in_beside_the_deck(dm2_env, lmp, repo_root, tmp_path):
+    """Run from another folder without -var copper, the builder takes inputs/copper.in (its
+    alpha, 54.23e-3, not the inline 53.4e-3 it fell back to before)."""
+    proc = deck_run(lmp, dm2_env, tmp_path, repo_root / "inputs" / "build_polycrystal.in",
+                    "prefix", "p", "width", "24e-6", "length", "36e-6", "stop_after", "place",
+                    options=["-echo", "screen"])
+    assert proc.returncode == 0, proc.stdout[-2000:]
+    # the echo of deck.py's answer, then of copper.in's alpha
+    assert f'variable copper_in string "{repo_root / "inputs" / "copper.in"}"' in proc.stdout
+    assert re.search(r"^variable alpha +index 54\.23e-3 ", proc.stdout, re.M), proc.stdout[:3000]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p.data", "p_grains.txt"]
+
+
+# tmelt at or below T0: a warning naming both, and the deck goes on (here to the run folder's
+# guard, which refuses -var resume yes on an empty folder)
+@pytest.mark.parametrize("tmelt", ["250", "300"])
+def test_tmelt_below_t0_warns(dm2_env, lmp, repo_root, tmp_path, tmelt):
+    proc = deck_run(lmp, dm2_env, repo_root / "inputs", "impact.in", "tmelt", tmelt, "out",
+                    tmp_path / "run", "specimen", tmp_path / "spec", "resume", "yes")
+    warning = (f"WARNING: impact.in: tmelt {tmelt} K is at or below the initial temperature T0 "
+               f"300.0 K: with -var yield 1 the specimen starts molten and no link carries "
+               f"tension")
+    refusal = f"ERROR: impact.in: {tmp_path / 'run'} holds no run to resume (no run.json)"
+    assert warning in proc.stdout, proc.stdout[-2000:]
+    assert refusal in proc.stdout, proc.stdout[-2000:]
+    assert proc.stdout.index(warning) < proc.stdout.index(refusal)
+    assert proc.stdout.count("WARNING: impact.in: tmelt") == 1
+
+
+def test_tmelt_above_t0_quiet(dm2_env, lmp, repo_root, tmp_path):
+    proc = deck_run(lmp, dm2_env, repo_root / "inputs", "impact.in", "tmelt", "300.5", "out",
+                    tmp_path / "run", "specimen", tmp_path / "spec", "resume", "yes")
+    assert "holds no run to resume" in proc.stdout, proc.stdout[-2000:]
+    assert "WARNING" not in proc.stdout
 
 
 # ---------------------------------------------------------------------------------------------
