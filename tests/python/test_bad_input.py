@@ -615,6 +615,181 @@ def test_tmelt_above_t0_quiet(dm2_env, lmp, repo_root, tmp_path):
 
 
 # ---------------------------------------------------------------------------------------------
+# one process at a time per run folder (impact.in: OUT/.lock) and per specimen (the builders:
+# PREFIX.lock), held by the lmp process (rank 0) with its start time (field 22 of
+# /proc/PID/stat)
+
+
+def hold_of(pid, deck, host=None, start=None, since="2026-12-01 12:00:00 +0000"):
+    """A hold as tools/dm2tools/deck.py writes it, for process ``pid``."""
+    from dm2tools import deck as dk
+    holder = dk.holder_of(pid, deck)
+    holder["since"] = since
+    if host is not None:
+        holder["host"] = host
+    if start is not None:
+        holder["start"] = start
+    return holder
+
+
+@pytest.fixture
+def live_process():
+    """A process that lives through the test (a sleep), its pid."""
+    proc = subprocess.Popen(["sleep", "300"])
+    yield proc.pid
+    proc.kill()
+    proc.wait()
+
+
+@pytest.fixture
+def dead_pid():
+    """The pid of a process that has ended."""
+    proc = subprocess.Popen(["true"])
+    proc.wait()
+    return proc.pid
+
+
+def write_hold(path, holder):
+    import json
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(holder) + "\n")
+    return path.read_text()
+
+
+def test_held_run_folder_refused(dm2_env, lmp, repo_root, tmp_path, live_process):
+    import socket
+    out = tmp_path / "run"
+    lock = out / ".lock"
+    text = write_hold(lock, hold_of(live_process, "impact.in"))
+    proc = deck_run(lmp, dm2_env, repo_root / "inputs", "impact.in", "out", out, "specimen",
+                    tmp_path / "spec")
+    assert proc.returncode != 0
+    assert (f"ERROR: impact.in: the run folder {out} is held by another deck, pid {live_process} "
+            f"(impact.in) on host {socket.gethostname()} since 2026-12-01 12:00:00 +0000 ({lock}): "
+            f"one deck at a time per run folder; wait for it to end or choose another -var out"
+            ) in proc.stdout, proc.stdout[-2000:]
+    assert lock.read_text() == text, "the hold was changed"
+    assert [p.name for p in out.iterdir()] == [".lock"], "the refused deck wrote into the folder"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+@pytest.mark.parametrize("deckname", ["build_polycrystal", "build_polycrystal_3d"])
+def test_held_specimen_refused(dm2_env, lmp, repo_root, tmp_path, live_process, deckname):
+    import socket
+    lock = tmp_path / "p.lock"
+    text = write_hold(lock, hold_of(live_process, f"{deckname}.in"))
+    proc = deck_run(lmp, dm2_env, tmp_path, repo_root / "inputs" / f"{deckname}.in", "prefix",
+                    tmp_path / "p", "stop_after", "place")
+    assert proc.returncode != 0
+    assert (f"ERROR: {deckname}.in: the specimen {tmp_path / 'p'} is held by another deck, pid "
+            f"{live_process} ({deckname}.in) on host {socket.gethostname()} since 2026-12-01 "
+            f"12:00:00 +0000 ({lock}): one build at a time per specimen; wait for it to end or "
+            f"choose another -var prefix") in proc.stdout, proc.stdout[-2000:]
+    assert lock.read_text() == text
+    assert list(tmp_path.iterdir()) == [lock]
+
+
+def test_hold_of_another_host_refused(dm2_env, lmp, repo_root, tmp_path):
+    import socket
+    lock = tmp_path / "p.lock"
+    text = write_hold(lock, hold_of(1, "build_polycrystal.in", host="elsewhere.invalid"))
+    proc = deck_run(lmp, dm2_env, tmp_path, repo_root / "inputs" / "build_polycrystal.in",
+                    "prefix", tmp_path / "p", "stop_after", "place")
+    assert proc.returncode != 0
+    assert (f"ERROR: build_polycrystal.in: the specimen {tmp_path / 'p'} is held by pid 1 "
+            f"(build_polycrystal.in) on host elsewhere.invalid since 2026-12-01 12:00:00 +0000 "
+            f"({lock}), which cannot be checked from this host ({socket.gethostname()}): if no "
+            f"deck runs on {tmp_path / 'p'} there any more, remove {lock} and start again"
+            ) in proc.stdout, proc.stdout[-2000:]
+    assert lock.read_text() == text
+    assert list(tmp_path.iterdir()) == [lock]
+
+
+@pytest.mark.parametrize("how", ["dead-pid", "pid-reused"])
+def test_stale_specimen_hold_cleared(dm2_env, lmp, repo_root, tmp_path, live_process, dead_pid,
+                                     how):
+    """A hold whose process has ended (its pid gone, or now a process started at another
+    time) is cleared, the deck says so and goes on; its own hold ends with it."""
+    import socket
+    lock = tmp_path / "p.lock"
+    if how == "dead-pid":
+        pid, holder = dead_pid, hold_of(dead_pid, "build_polycrystal.in", start=12345)
+    else:
+        pid, holder = live_process, hold_of(live_process, "build_polycrystal.in")
+        holder["start"] -= 1
+    write_hold(lock, holder)
+    proc = deck_run(lmp, dm2_env, tmp_path, repo_root / "inputs" / "build_polycrystal.in",
+                    "prefix", tmp_path / "p", "width", "24e-6", "length", "36e-6",
+                    "stop_after", "place")
+    assert proc.returncode == 0, proc.stdout[-2000:]
+    assert (f"build_polycrystal.in: cleared the stale hold of the specimen {tmp_path / 'p'}: pid "
+            f"{pid} (build_polycrystal.in) on host {socket.gethostname()} since 2026-12-01 "
+            f"12:00:00 +0000, a process that has ended (killed, or stopped by an error)"
+            ) in proc.stdout, proc.stdout[-2000:]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p.data", "p_grains.txt"], \
+        "the deck's own hold was not released at its end"
+
+
+def test_stale_run_folder_hold_cleared(dm2_env, lmp, repo_root, tmp_path, dead_pid):
+    out = tmp_path / "run"
+    write_hold(out / ".lock", hold_of(dead_pid, "impact.in", start=12345))
+    proc = deck_run(lmp, dm2_env, repo_root / "inputs", "impact.in", "out", out, "specimen",
+                    tmp_path / "spec", "resume", "yes")
+    assert f"impact.in: cleared the stale hold of the run folder {out}: pid {dead_pid}" \
+        in proc.stdout, proc.stdout[-2000:]
+    # past the hold: the guard's refusal
+    assert f"ERROR: impact.in: {out} holds no run to resume (no run.json)" in proc.stdout
+
+
+def test_second_deck_on_a_running_deck_refused(dm2_env, lmp, repo_root, tmp_path):
+    """A real build holding its specimen: a second start on the same prefix is refused naming
+    the first's lmp process; the first goes on (killed here: its hold is then stale)."""
+    import os
+    import signal
+    import time
+    prefix = tmp_path / "p"
+    first = subprocess.Popen(
+        [lmp, "-nocite", "-log", "none", "-in", str(repo_root / "inputs" / "build_polycrystal.in"),
+         "-var", "prefix", str(prefix), "-var", "width", "24e-6", "-var", "length", "36e-6"],
+        cwd=tmp_path, env=dm2_env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        start_new_session=True)
+    try:
+        t0 = time.time()
+        while not (tmp_path / "p_grains.txt").exists():
+            assert first.poll() is None and time.time() - t0 < 120
+            time.sleep(0.05)
+        second = deck_run(lmp, dm2_env, tmp_path, repo_root / "inputs" / "build_polycrystal.in",
+                          "prefix", prefix, "width", "24e-6", "length", "36e-6")
+        assert second.returncode != 0
+        assert (f"ERROR: build_polycrystal.in: the specimen {prefix} is held by another deck, "
+                f"pid {first.pid} (build_polycrystal.in)") in second.stdout, second.stdout[-2000:]
+        assert first.poll() is None, "the first deck stopped"
+    finally:
+        os.killpg(first.pid, signal.SIGKILL)
+        first.wait()
+
+
+# ---------------------------------------------------------------------------------------------
+# impact.in makes only the folders it writes into: the run folder, and the specimen's when it
+# builds one there (not ../out/specimens when -var specimen points elsewhere)
+
+def test_impact_makes_no_specimens_folder_elsewhere(dm2_env, lmp, repo_root, tmp_path):
+    inputs = tmp_path / "work" / "inputs"
+    inputs.mkdir(parents=True)
+    for name in ("impact.in", "build_polycrystal.in", "copper.in", "runfolder.sh"):
+        shutil.copy(repo_root / "inputs" / name, inputs / name)
+    spec = tmp_path / "elsewhere" / "spec"
+    # the builder stops after its placement (and ends the process)
+    proc = deck_run(lmp, dm2_env, inputs, "impact.in", "out", tmp_path / "run", "specimen", spec,
+                    "width", "24e-6", "length", "36e-6", "stop_after", "place")
+    assert proc.returncode == 0, proc.stdout[-2000:]
+    assert f"impact: building the specimen {spec}" in proc.stdout
+    assert (spec.parent / "spec.data").is_file()
+    assert not (tmp_path / "work" / "out").exists(), "impact.in made ../out (../out/specimens)"
+    assert sorted(p.name for p in (tmp_path / "work").iterdir()) == ["inputs"]
+
+
+# ---------------------------------------------------------------------------------------------
 # the finite-value check: the run stops naming the elements and the step, exit code not 0
 
 

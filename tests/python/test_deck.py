@@ -1,7 +1,10 @@
-"""tools/dm2tools/deck.py, the decks' checks that LAMMPS cannot make, on its own (the decks' use of it: tests/python/test_bad_input.py)."""
+"""tools/dm2tools/deck.py, the decks' checks that LAMMPS cannot make and the hold of a run
+folder, on its own (the decks' use of it: tests/python/test_bad_input.py)."""
 
+import json
 import os
 import re
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -83,3 +86,88 @@ def test_answer_removes_both_files(tmp_path):
 
 def test_message_text_safe_for_lammps_print():
     assert deck.lammps_text("got 1'2 \"x\" ${v} $x") == "got 1`2 `x` (dollar){v} (dollar)x"
+
+
+# ---------------------------------------------------------------------------------------------
+# the hold
+
+
+@pytest.fixture
+def sleeper():
+    proc = subprocess.Popen(["sleep", "300"])
+    yield proc.pid
+    proc.kill()
+    proc.wait()
+
+
+def test_hold_taken_and_released(tmp_path):
+    lock = tmp_path / "run" / ".lock"
+    ok, notes, error = deck.take_hold("impact.in", str(lock), os.getpid())
+    assert ok and not notes and error is None
+    held = json.loads(lock.read_text())
+    assert held["pid"] == os.getpid() and held["start"] == deck.start_time(os.getpid())
+    assert held["host"] and held["since"] and held["deck"] == "impact.in"
+    assert deck.release(str(lock), os.getpid())
+    assert not lock.exists()
+    assert list((tmp_path / "run").iterdir()) == []
+
+
+def test_hold_of_this_process_not_refused(tmp_path):
+    """A deck included by another in the same lmp (impact.in runs the builder) takes a hold
+    that this process has already: not refused."""
+    lock = tmp_path / "p.lock"
+    assert deck.take_hold("impact.in", str(lock), os.getpid())[0]
+    text = lock.read_text()
+    ok, notes, error = deck.take_hold("build_polycrystal.in", str(lock), os.getpid())
+    assert ok and not notes and error is None
+    assert lock.read_text() == text
+
+
+def test_hold_of_another_live_process_refused(tmp_path, sleeper):
+    lock = tmp_path / "p.lock"
+    assert deck.take_hold("build_polycrystal.in", str(lock), sleeper)[0]
+    ok, notes, error = deck.take_hold("build_polycrystal.in", str(lock), os.getpid())
+    assert not ok and f"is held by another deck, pid {sleeper}" in error
+    # nor does another process release it
+    assert not deck.release(str(lock), os.getpid())
+    assert json.loads(lock.read_text())["pid"] == sleeper
+
+
+def test_hold_of_an_ended_process_cleared(tmp_path):
+    proc = subprocess.Popen(["true"])
+    proc.wait()
+    lock = tmp_path / "p.lock"
+    lock.write_text(json.dumps(dict(deck.holder_of(os.getpid(), "x.in"), pid=proc.pid,
+                                    start=1)))
+    ok, notes, error = deck.take_hold("build_polycrystal.in", str(lock), os.getpid())
+    assert ok and error is None
+    assert len(notes) == 1 and f"cleared the stale hold of the specimen {tmp_path / 'p'}: " \
+                               f"pid {proc.pid}" in notes[0]
+    assert json.loads(lock.read_text())["pid"] == os.getpid()
+
+
+def test_hold_of_a_zombie_cleared(tmp_path):
+    """A process killed (kill -9) but not yet reaped by its parent (an MPI rank whose launcher
+    was killed with it, until init reaps it) has ended: its hold is stale."""
+    import time
+    proc = subprocess.Popen(["true"])     # not waited for: a zombie once it has exited
+    try:
+        t0 = time.time()
+        while deck.process_stat(proc.pid)[0] != "Z":
+            assert time.time() - t0 < 10
+            time.sleep(0.01)
+        lock = tmp_path / "p.lock"
+        lock.write_text(json.dumps(deck.holder_of(proc.pid, "build_polycrystal.in")))
+        ok, notes, error = deck.take_hold("build_polycrystal.in", str(lock), os.getpid())
+        assert ok and error is None and f"pid {proc.pid}" in notes[0]
+    finally:
+        proc.wait()
+
+
+def test_unreadable_hold_refused(tmp_path):
+    lock = tmp_path / "p.lock"
+    lock.write_text("garbage")
+    ok, notes, error = deck.take_hold("build_polycrystal.in", str(lock), os.getpid())
+    assert not ok and f"has a hold file {lock} that cannot be read" in error
+    assert f"remove {lock}" in error
+    assert lock.read_text() == "garbage"

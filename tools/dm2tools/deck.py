@@ -1,10 +1,13 @@
-"""dm2tools.deck: what the decks cannot check in LAMMPS' own input language.
+"""dm2tools.deck: what the decks cannot check in LAMMPS' own input language, and the hold of
+a run folder.
 
 The decks (inputs/impact.in, build_polycrystal.in, build_polycrystal_3d.in) call it through
 LAMMPS' ``shell`` command, on rank 0; standard library only, so that it runs from ``inputs/``
 with any ``python3`` as well as with the project's venv (where dm2tools is installed):
 
     env PYTHONPATH=../tools python3 -m dm2tools.deck check DECK TMP PID
+    env PYTHONPATH=../tools python3 -m dm2tools.deck hold DECK TMP LOCK PID
+    env PYTHONPATH=../tools python3 -m dm2tools.deck release LOCK PID
     (or python3 ../tools/dm2tools/deck.py ... from inputs/)
 
 - ``check``: every numeric variable of the deck (:data:`NUMBERS`) is a number LAMMPS can read
@@ -13,18 +16,31 @@ with any ``python3`` as well as with the project's venv (where dm2tools is insta
   file is found: ``-var copper PATH`` (relative to the current folder) or, by default,
   ``copper.in`` beside the deck. Its answer defines ``copper_in``, the file's path, for the
   deck's ``include ${copper_in}``.
+- ``hold``: the process PID (the deck's lmp, rank 0) holds the run folder or specimen whose
+  hold file is LOCK (impact.in: ``OUT/.lock``; the builders: ``PREFIX.lock``), making LOCK's
+  folder if missing. A second start is refused, naming the holder (pid, host, since when); a
+  hold whose process has ended (its pid gone, or taken by a process started at another time:
+  field 22 of /proc/PID/stat) is cleared, and the answer says so; a hold of another host cannot
+  be checked: refused, saying how to clear it. The holding process itself is not refused (a
+  deck included by another, in the same lmp).
+- ``release``: LOCK is removed if PID holds it (the deck's normal end; a deck stopped by an
+  error leaves its hold, which the next start finds stale and clears).
 
 The deck and this module talk through files of the deck's process, TMP = /tmp/dm2deck.PID: the
 deck writes TMP.vars (``info variables out overwrite TMP.vars``: every variable, its style and
 its value), this module reads and removes it and writes TMP.in, LAMMPS commands the deck then
 includes: ``shell rm TMP.in`` first (nothing is left behind), then ``print`` lines (an ERROR
-in the decks' style, ``ERROR: DECK: message``) and ``quit 1`` if the deck must stop.
+in the decks' style, ``ERROR: DECK: message``, or a note) and ``quit 1`` if the deck must stop.
 """
 
+import errno
+import json
 import math
 import os
 import re
+import socket
 import sys
+import time
 
 # ------------------------------------------------------------------------------------------
 # the numeric variables of each deck, with an example of the expected form (the default)
@@ -68,6 +84,10 @@ NUMBERS = {
 #: how each deck gives the value in a message: "(got X)" or ", got X"
 GOT = {"impact.in": ", got {}"}
 GOT_DEFAULT = " (got {})"
+
+#: how a deck's messages of the hold name what it holds: (what, the rule, the -var of another)
+HELD = {"impact.in": ("the run folder", "one deck at a time per run folder", "-var out")}
+HELD_DEFAULT = ("the specimen", "one build at a time per specimen", "-var prefix")
 
 #: a number as LAMMPS' formulas and its if command read it (no + sign, no inf, nan or hex;
 #: ASCII digits only)
@@ -139,6 +159,9 @@ class Answer:
     def error(self, message):
         self.lines.append(f'print """ERROR: {lammps_text(message)}"""')
         self.stop = True
+
+    def note(self, message):
+        self.lines.append(f'print """{lammps_text(message)}"""')
 
     def variable(self, name, value):
         self.lines.append(f'variable {name} string "{value}"')
@@ -239,8 +262,182 @@ def check(deck, tmp, pid):
 
 
 # ------------------------------------------------------------------------------------------
+# hold and release
 
-USAGE = """usage: python3 -m dm2tools.deck check DECK TMP PID"""
+def process_stat(pid):
+    """(state, start) of process ``pid`` from /proc/PID/stat: field 3, the state (Z: ended, not
+    yet reaped by its parent), and field 22, the start (clock ticks after boot); None if there
+    is no such process."""
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii", errors="replace") as f:
+            text = f.read()
+    except (OSError, TypeError):
+        return None
+    fields = text[text.rindex(")") + 2:].split()    # fields 3, 4, ... (the name may hold spaces)
+    return fields[3 - 3], int(fields[22 - 3])
+
+
+def start_time(pid):
+    """Field 22 of /proc/PID/stat (the process' start), None if there is no such process."""
+    stat = process_stat(pid)
+    return stat[1] if stat else None
+
+
+def boot_id():
+    try:
+        with open("/proc/sys/kernel/random/boot_id", encoding="ascii") as f:
+            return f.read().strip()
+    except OSError:
+        return None
+
+
+def holder_of(pid, deck):
+    return {"pid": int(pid), "start": start_time(pid), "boot": boot_id(),
+            "host": socket.gethostname(), "since": time.strftime("%Y-%m-%d %H:%M:%S %z"),
+            "deck": deck}
+
+
+def describe(h):
+    return (f"pid {h.get('pid')} ({h.get('deck', 'a deck')}) on host {h.get('host')} "
+            f"since {h.get('since')}")
+
+
+def alive(h):
+    """"alive", "ended" (the holding process is gone) or "unknown" (another host)."""
+    if h.get("host") != socket.gethostname():
+        return "unknown"
+    boot = boot_id()
+    if h.get("boot") and boot and h["boot"] != boot:
+        return "ended"      # held before this host's last boot
+    stat = process_stat(h.get("pid"))
+    if stat is None or stat[0] in ("Z", "X"):
+        return "ended"      # gone, or a zombie (killed, its parent has not reaped it yet)
+    if h.get("start") is not None and stat[1] != h["start"]:
+        return "ended"      # the pid is another process's now
+    return "alive"
+
+
+def same_process(a, b):
+    return (a.get("pid") == b.get("pid") and a.get("start") == b.get("start")
+            and a.get("host") == b.get("host") and a.get("boot") == b.get("boot"))
+
+
+class Folder:
+    """A lock on the folder of LOCK (flock on the directory) while a hold is taken, checked or
+    released, so that two starts clear a stale hold once; best effort where flock is not
+    supported."""
+
+    def __init__(self, path):
+        self.path = path
+        self.fd = None
+
+    def __enter__(self):
+        try:
+            import fcntl
+            self.fd = os.open(self.path, os.O_RDONLY)
+            fcntl.flock(self.fd, fcntl.LOCK_EX)
+        except (ImportError, OSError):
+            pass
+        return self
+
+    def __exit__(self, *exc):
+        if self.fd is not None:
+            os.close(self.fd)    # releases the flock
+
+
+def read_hold(lock):
+    with open(lock, encoding="utf-8") as f:
+        return json.load(f)
+
+
+def write_hold(lock, holder):
+    """Create LOCK with ``holder``, whole or not at all; False if LOCK exists."""
+    tmp = f"{lock}.{holder['pid']}.tmp"
+    with open(tmp, "w", encoding="utf-8") as f:
+        json.dump(holder, f)
+        f.write("\n")
+    try:
+        os.link(tmp, lock)
+        return True
+    except FileExistsError:
+        return False
+    finally:
+        os.unlink(tmp)
+
+
+def take_hold(deck, lock, pid):
+    """(ok, [notes], error message or None)."""
+    what, rule, other = HELD.get(deck, HELD_DEFAULT)
+    name = os.path.dirname(lock) if os.path.basename(lock) == ".lock" else lock[:-len(".lock")]
+    folder = os.path.dirname(os.path.abspath(lock))
+    os.makedirs(folder, exist_ok=True)
+    me = holder_of(pid, deck)
+    notes = []
+    with Folder(folder):
+        for _ in range(3):
+            if write_hold(lock, me):
+                return True, notes, None
+            try:
+                h = read_hold(lock)
+                if not isinstance(h, dict):
+                    raise ValueError("not a hold")
+            except FileNotFoundError:
+                continue
+            except (OSError, ValueError) as exc:
+                return False, notes, (f"{deck}: {what} {name} has a hold file {lock} that cannot "
+                                      f"be read ({exc}): if no deck uses {name}, remove {lock}")
+            if same_process(h, me):
+                return True, notes, None     # this process holds it already (an included deck)
+            state = alive(h)
+            if state == "alive":
+                return False, notes, (f"{deck}: {what} {name} is held by another deck, "
+                                      f"{describe(h)} ({lock}): {rule}; wait for it to end or "
+                                      f"choose another {other}")
+            if state == "unknown":
+                return False, notes, (f"{deck}: {what} {name} is held by {describe(h)} "
+                                      f"({lock}), which cannot be checked from this host "
+                                      f"({socket.gethostname()}): if no deck runs on "
+                                      f"{name} there any more, remove {lock} and start again")
+            os.unlink(lock)
+            notes.append(f"{deck}: cleared the stale hold of {what} {name}: {describe(h)}, "
+                         f"a process that has ended (killed, or stopped by an error)")
+    return False, notes, f"{deck}: cannot take the hold {lock} of {what} {name}"
+
+
+def hold(deck, tmp, lock, pid):
+    answer = Answer(tmp)
+    ok, notes, message = take_hold(deck, lock, pid)
+    for n in notes:
+        answer.note(n)
+    if message:
+        answer.error(message)
+    answer.write()
+    return ok
+
+
+def release(lock, pid):
+    """Remove LOCK if process ``pid`` holds it; True if it did."""
+    folder = os.path.dirname(os.path.abspath(lock))
+    with Folder(folder):
+        try:
+            h = read_hold(lock)
+        except (OSError, ValueError):
+            return False
+        if isinstance(h, dict) and same_process(h, holder_of(pid, h.get("deck"))):
+            try:
+                os.unlink(lock)
+            except OSError as exc:
+                if exc.errno != errno.ENOENT:
+                    raise
+            return True
+    return False
+
+
+# ------------------------------------------------------------------------------------------
+
+USAGE = """usage: python3 -m dm2tools.deck check DECK TMP PID
+       python3 -m dm2tools.deck hold DECK TMP LOCK PID
+       python3 -m dm2tools.deck release LOCK PID"""
 
 
 def main(argv=None):
@@ -248,6 +445,10 @@ def main(argv=None):
     cmd, rest = (args[0], args[1:]) if args else ("", [])
     if cmd == "check" and len(rest) == 3:
         check(rest[0], rest[1], int(rest[2]))
+    elif cmd == "hold" and len(rest) == 4:
+        hold(rest[0], rest[1], rest[2], int(rest[3]))
+    elif cmd == "release" and len(rest) == 2:
+        release(rest[0], int(rest[1]))
     else:
         print(USAGE, file=sys.stderr)
         return 2
