@@ -790,6 +790,58 @@ def test_impact_makes_no_specimens_folder_elsewhere(dm2_env, lmp, repo_root, tmp
 
 
 # ---------------------------------------------------------------------------------------------
+# a killed build resumed with other -var values: the refusal lists each, with both values, and
+# says to pass them again (also through impact.in, which resumes the build by itself)
+
+def test_resumed_build_names_the_values_it_needs(dm2_env, lmp, repo_root, tmp_path):
+    import os
+    import signal
+    import time
+    prefix = tmp_path / "k"
+    deck = repo_root / "inputs" / "build_polycrystal.in"
+    small = ["width", "24e-6", "length", "36e-6", "seed", "4242"]
+    first = subprocess.Popen(
+        [lmp, "-nocite", "-log", "none", "-in", str(deck), "-var", "prefix", str(prefix)]
+        + sum((["-var", a, b] for a, b in zip(small[::2], small[1::2])), []),
+        cwd=tmp_path, env=dm2_env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        start_new_session=True)
+    ckvars = tmp_path / "k.ckpt.vars"
+    t0 = time.time()
+    while not ckvars.is_file():
+        assert first.poll() is None, "the build ended before its first checkpoint"
+        assert time.time() - t0 < 120
+        time.sleep(0.05)
+    time.sleep(0.3)
+    os.killpg(first.pid, signal.SIGKILL)
+    first.wait()
+    assert (tmp_path / "k.lock").is_file(), "the killed build left no hold"
+
+    proc = deck_run(lmp, dm2_env, tmp_path, deck, "prefix", prefix, "resume", "yes", "width",
+                    "24e-6", "length", "36e-6", "seed", "4243", "t_hold", "21e-9")
+    assert proc.returncode != 0
+    # the killed build's hold (kill -9) is stale: cleared
+    assert f"cleared the stale hold of the specimen {prefix}: pid {first.pid}" in proc.stdout
+    assert (f"ERROR: build_polycrystal.in: the -var values differ from those the build {prefix} "
+            f"was started with ({prefix}.ckpt.vars): seed 4242 at the start, 4243 now; t_hold "
+            f"20e-9 at the start, 21e-9 now. Resume with the values it was started with, passed "
+            f"again: -var seed 4242 -var t_hold 20e-9 (through impact.in too: give them to "
+            f"impact.in)") in proc.stdout, proc.stdout[-2000:]
+
+    # through impact.in, which resumes the killed build (it has a checkpoint) with its -var
+    # values: here without the width and length the build was started with
+    proc = deck_run(lmp, dm2_env, repo_root / "inputs", "impact.in", "out", tmp_path / "run",
+                    "specimen", prefix, "seed", "4242")
+    assert proc.returncode != 0
+    assert f"impact: building the specimen {prefix} (build_polycrystal.in, resume yes)" \
+        in proc.stdout
+    assert (f"ERROR: build_polycrystal.in: the -var values differ from those the build {prefix} "
+            f"was started with ({prefix}.ckpt.vars): width 24e-6 at the start, 96e-6 now; length "
+            f"36e-6 at the start, 144e-6 now. Resume with the values it was started with, passed "
+            f"again: -var width 24e-6 -var length 36e-6 (through impact.in too: give them to "
+            f"impact.in)") in proc.stdout, proc.stdout[-2000:]
+
+
+# ---------------------------------------------------------------------------------------------
 # the finite-value check: the run stops naming the elements and the step, exit code not 0
 
 

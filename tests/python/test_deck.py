@@ -60,6 +60,13 @@ def test_not_numbers(text, problem):
     assert deck.number_problem(text) == problem
 
 
+def test_values_compared_as_lammps_if_does():
+    assert deck.same_value("1e-6", "1.0e-6")
+    assert deck.same_value("20e-9", "2.0e-8")
+    assert not deck.same_value("20e-9", "21e-9")
+    assert deck.same_value("yes", "yes") and not deck.same_value("yes", "no")
+
+
 def test_info_variables_read(tmp_path):
     (tmp_path / "x.vars").write_text(
         "\nInfo-Info-Info\nVariable information:\n"

@@ -6,6 +6,7 @@ LAMMPS' ``shell`` command, on rank 0; standard library only, so that it runs fro
 with any ``python3`` as well as with the project's venv (where dm2tools is installed):
 
     env PYTHONPATH=../tools python3 -m dm2tools.deck check DECK TMP PID
+    env PYTHONPATH=../tools python3 -m dm2tools.deck same DECK TMP PREFIX
     env PYTHONPATH=../tools python3 -m dm2tools.deck hold DECK TMP LOCK PID
     env PYTHONPATH=../tools python3 -m dm2tools.deck release LOCK PID
     (or python3 ../tools/dm2tools/deck.py ... from inputs/)
@@ -16,6 +17,8 @@ with any ``python3`` as well as with the project's venv (where dm2tools is insta
   file is found: ``-var copper PATH`` (relative to the current folder) or, by default,
   ``copper.in`` beside the deck. Its answer defines ``copper_in``, the file's path, for the
   deck's ``include ${copper_in}``.
+- ``same``: a resumed build's variables (the ``bld_ck_NAME`` its checkpoint PREFIX.ckpt.vars
+  recorded) are those it is given (``NAME``); else the refusal lists each that differs.
 - ``hold``: the process PID (the deck's lmp, rank 0) holds the run folder or specimen whose
   hold file is LOCK (impact.in: ``OUT/.lock``; the builders: ``PREFIX.lock``), making LOCK's
   folder if missing. A second start is refused, naming the holder (pid, host, since when); a
@@ -262,6 +265,46 @@ def check(deck, tmp, pid):
 
 
 # ------------------------------------------------------------------------------------------
+# same: a resumed build's variables
+
+def as_number(text):
+    if number_problem(text) is None:
+        return float(text)
+    return None
+
+
+def same_value(a, b):
+    """As LAMMPS' if compares them: as numbers when both are, else as text."""
+    x, y = as_number(a), as_number(b)
+    if x is not None and y is not None:
+        return x == y
+    return a == b
+
+
+def same(deck, tmp, prefix):
+    variables = take_variables(tmp)
+    answer = Answer(tmp)
+    differ = []
+    for key, (_, started) in variables.items():
+        if not key.startswith("bld_ck_"):
+            continue
+        name = key[len("bld_ck_"):]
+        given = variables.get(name, (None, ""))[1]
+        if not same_value(started, given):
+            differ.append((name, started, given))
+    if differ:
+        listed = "; ".join(f"{name} {started} at the start, {given} now"
+                           for name, started, given in differ)
+        again = " ".join(f"-var {name} {started}" for name, started, _ in differ)
+        answer.error(f"{deck}: the -var values differ from those the build {prefix} was "
+                     f"started with ({prefix}.ckpt.vars): {listed}. Resume with the values it "
+                     f"was started with, passed again: {again} (through impact.in too: give "
+                     f"them to impact.in)")
+    answer.write()
+    return answer
+
+
+# ------------------------------------------------------------------------------------------
 # hold and release
 
 def process_stat(pid):
@@ -436,6 +479,7 @@ def release(lock, pid):
 # ------------------------------------------------------------------------------------------
 
 USAGE = """usage: python3 -m dm2tools.deck check DECK TMP PID
+       python3 -m dm2tools.deck same DECK TMP PREFIX
        python3 -m dm2tools.deck hold DECK TMP LOCK PID
        python3 -m dm2tools.deck release LOCK PID"""
 
@@ -445,6 +489,8 @@ def main(argv=None):
     cmd, rest = (args[0], args[1:]) if args else ("", [])
     if cmd == "check" and len(rest) == 3:
         check(rest[0], rest[1], int(rest[2]))
+    elif cmd == "same" and len(rest) == 3:
+        same(*rest)
     elif cmd == "hold" and len(rest) == 4:
         hold(rest[0], rest[1], rest[2], int(rest[3]))
     elif cmd == "release" and len(rest) == 2:
