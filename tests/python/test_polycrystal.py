@@ -246,7 +246,12 @@ def test_every_grain_is_one_linked_molecule(small, links):
     interior links all broke in the compaction and which bonded to a neighbouring grain instead:
     every other piece has at most 3 elements, at most 1 % of all elements are outside their
     grain's main piece, and the single-element pieces are exactly the elements the deck reports
-    as linked only to other grains. No element is without links."""
+    as linked only to other grains or as unlinked. An unlinked element is one whose links all
+    broke in the compaction and that sits free in a pore (a rattler of the 95 % dense packing):
+    the deck counts them (the default specimen has 2 of 15,212), the restart's links give the
+    same ones, and they are at most 0.5 % of the elements (this small specimen of copper.in's
+    values: 1 of ~800; it had none only while the builder took another alpha when run away
+    from inputs/)."""
     mol_of, pairs = links["mol_of"], links["pairs"]
     counts = dict(zip(*np.unique(links["mol"], return_counts=True)))
     for row in small["grains"]:
@@ -267,10 +272,10 @@ def test_every_grain_is_one_linked_molecule(small, links):
         outside += sum(rest)
         singles += rest.count(1)
     assert outside <= 0.01 * len(mol_of), f"{outside} elements outside their grain's main piece"
-    assert singles == small["summary"]["n_elements_linked_only_to_other_grains"]
-    linked_elements = set(pairs.ravel().tolist())
-    assert linked_elements == set(mol_of), "an element has no link at all"
-    assert small["summary"]["n_elements_unlinked"] == 0
+    unlinked = set(mol_of) - set(pairs.ravel().tolist())
+    assert len(unlinked) == small["summary"]["n_elements_unlinked"]
+    assert len(unlinked) <= 0.005 * len(mol_of), f"{len(unlinked)} elements without a link"
+    assert singles == small["summary"]["n_elements_linked_only_to_other_grains"] + len(unlinked)
 
 
 def test_grain_boundary_links_exist(small, links):
