@@ -11,19 +11,32 @@ each runs this file (``python campaign_standins.py NAME ARGS``).
   same specimen at the same time is a *clash*, logged, and fails), writes run.json, sleeps,
   then ``complete.json``. With ``STANDIN_DEMO=1`` the folder is a synthetic run that the
   analysis takes (:func:`dm2tools.synthetic.demo_run`, small).
+- Order and overlap are made by waiting on marker files, never by the length of a sleep (a
+  loaded machine can take longer than any sleep to start a process): with ``STANDIN_SYNC``
+  (a folder) each run writes ``<run>.started`` once its start is logged and ``<run>.ended``
+  when it exits (whatever its outcome); ``STANDIN_TOGETHER`` (groups of run folder names,
+  comma-separated, the groups separated by spaces) makes each run of a group wait, after its
+  build and before its impact, until every run of its group has started, so the runs of a
+  group are all in flight at one time; ``STANDIN_BUILD_UNTIL_<seed>`` (run names) holds the
+  build of that seed's specimen until those runs have ended. A wait longer than
+  ``STANDIN_DEADLINE_S`` (default 120 s) fails the run (exit 6) with a message saying what
+  did not happen, also logged as a ``deadline`` event: the campaign did not run at once what
+  it should have. The markers stay: a wait is only meaningful in the first campaign of a
+  folder.
 - ``mpirun -np N`` and ``srun -n N`` exec their command with ``STANDIN_NP=N`` (and
   ``STANDIN_BIND=X`` for ``--bind-to X``).
 - ``sbatch [--parsable] [--dependency=afterok:ID[:ID...]] [--array=SPEC] SCRIPT`` prints a job
   ID (``ID;standin`` with --parsable) and, in a process of its own, waits for the jobs it
   depends on (never runs if one failed, as Slurm's DependencyNeverSatisfied), then runs SCRIPT
-  with bash once per task of its array (``#SBATCH --array`` or --array), all tasks at once,
-  with SLURM_ARRAY_TASK_ID, SLURM_ARRAY_JOB_ID, SLURM_JOB_ID and SLURM_NTASKS set, their
-  output to ``#SBATCH --output`` (%x %A %a %j expanded). A dependency on an unknown job is
-  refused as sbatch does.
+  with bash once per task of its array (``#SBATCH --array`` or --array), all tasks at once
+  (at most N at once with ``%N``, as Slurm), with SLURM_ARRAY_TASK_ID, SLURM_ARRAY_JOB_ID,
+  SLURM_JOB_ID and SLURM_NTASKS set, their output to ``#SBATCH --output`` (%x %A %a %j
+  expanded). A dependency on an unknown job is refused as sbatch does.
 
 Environment: ``STANDIN_LOG`` (JSON lines of the events, appended), ``STANDIN_BUILD_S`` and
-``STANDIN_RUN_S`` (seconds of a build and of an impact, default 0.5; ``STANDIN_BUILD_S_<seed>``:
-of the build of that seed), ``STANDIN_FAIL`` (run
+``STANDIN_RUN_S`` (seconds a build and an impact sleep, default 0.5: only so that they take
+some time; no test depends on how long), ``STANDIN_SYNC``, ``STANDIN_TOGETHER``,
+``STANDIN_BUILD_UNTIL_<seed>`` and ``STANDIN_DEADLINE_S`` (above), ``STANDIN_FAIL`` (run
 folder names, comma-separated, that fail at the end of their impact), ``STANDIN_FAIL_BUILD``
 (seeds whose build fails), ``SBATCH_STANDIN_DIR`` (the stand-in Slurm's state: ``sbatch.jsonl``,
 one line per submission, ``job_<ID>.done``, the end state of each job, and ``job_<ID>.err``, the
@@ -78,10 +91,65 @@ def _listed(name):
     return [x for x in os.environ.get(name, "").split(",") if x]
 
 
+def _marker(run, what):
+    """The marker file ``<run>.<what>`` in ``STANDIN_SYNC`` (None without it)."""
+    folder = os.environ.get("STANDIN_SYNC")
+    return Path(folder) / f"{run}.{what}" if folder else None
+
+
+def _mark(run, what):
+    path = _marker(run, what)
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text("")
+
+
+def _wait(run, others, what, why):
+    """Wait until the marker ``<other>.<what>`` of every run of ``others`` exists; None, or
+    past ``STANDIN_DEADLINE_S`` the message of the failure (printed and logged; ``why``: what
+    the campaign did not do)."""
+    if not others:
+        return None
+    limit = float(os.environ.get("STANDIN_DEADLINE_S", "120"))
+    deadline = time.monotonic() + limit
+    while os.environ.get("STANDIN_SYNC"):
+        missing = [o for o in others if not _marker(o, what).is_file()]
+        if not missing:
+            return None
+        if time.monotonic() > deadline:
+            msg = (f"stand-in lmp {run}: DEADLINE: waited {limit:g} s for "
+                   f"{', '.join(missing)} to {what.removesuffix('ed')}: {why}")
+            break
+        time.sleep(0.02)
+    else:
+        msg = f"stand-in lmp {run}: STANDIN_SYNC is not set: cannot wait for {others}"
+    print(f"ERROR: {msg}", flush=True)
+    event("deadline", run=run, missing=others, message=msg)
+    return msg
+
+
+def _together(run):
+    """The other runs of ``run``'s group in STANDIN_TOGETHER."""
+    for group in os.environ.get("STANDIN_TOGETHER", "").split():
+        names = [x for x in group.split(",") if x]
+        if run in names:
+            return [x for x in names if x != run]
+    return []
+
+
 # ------------------------------------------------------------------------------------- lmp
 
 
 def lmp(argv):
+    started = []
+    try:
+        return _lmp(argv, started)
+    finally:
+        if started:
+            _mark(started[0], "ended")
+
+
+def _lmp(argv, started):
     variables, deck, log = {}, None, None
     i = 0
     while i < len(argv):
@@ -100,6 +168,8 @@ def lmp(argv):
     mode = [k for k in ("resume", "overwrite") if variables.get(k) == "yes"]
     event("start", run=name, seed=seed, v=v, mode=mode, np=os.environ.get("STANDIN_NP"),
           bind=os.environ.get("STANDIN_BIND"), cwd=os.getcwd(), deck=deck, argv=argv)
+    _mark(name, "started")                          # after its start event: see _wait
+    started.append(name)
     print(f"stand-in lmp: v = {v}, seed {seed}, out {out}")
     if not Path(deck).is_file():
         print(f"ERROR: Cannot open input script {deck}")
@@ -122,8 +192,14 @@ def lmp(argv):
             return 4
         event("build", run=name, seed=seed)
         print(f"impact: building the specimen {prefix}")
-        time.sleep(float(os.environ.get(f"STANDIN_BUILD_S_{seed}", _seconds("STANDIN_BUILD_S"))))
+        time.sleep(_seconds("STANDIN_BUILD_S"))
+        held = _wait(name, _listed(f"STANDIN_BUILD_UNTIL_{seed}"), "ended",
+                     f"the build of seed {seed}'s specimen holds until they have ended, and the "
+                     f"campaign did not run them while it was in flight")
         os.close(fd)
+        if held:
+            lock.unlink()
+            return 6
         if seed in _listed("STANDIN_FAIL_BUILD"):
             lock.unlink()
             event("build failed", run=name, seed=seed)
@@ -131,9 +207,10 @@ def lmp(argv):
             return 5
         tmp = summary.with_suffix(".tmp")
         tmp.write_text(json.dumps({"seed": int(seed)}))
+        # logged before the summary appears: a run that waits for it starts after this event
+        event("built", run=name, seed=seed)
         tmp.replace(summary)
         lock.unlink()
-        event("built", run=name, seed=seed)
     out.mkdir(parents=True, exist_ok=True)
     for f in ("complete.json", "run.json"):
         if (out / f).is_file() and "overwrite" in mode:
@@ -141,6 +218,10 @@ def lmp(argv):
     (out / "run.json").write_text(json.dumps({"v": float(v), "seed": int(seed)}))
     (out / "standin.json").write_text(json.dumps({"np": os.environ.get("STANDIN_NP"),
                                                   "mode": mode, "argv": argv}))
+    others = _together(name)
+    if _wait(name, others, "started", f"{name} waits for them in its impact, and the campaign "
+             f"did not run them at once with it"):
+        return 6
     time.sleep(_seconds("STANDIN_RUN_S"))
     if name in _listed("STANDIN_FAIL"):
         print("step 1000 ...\nERROR: stand-in lmp: the impact failed on purpose")
@@ -189,12 +270,18 @@ def launcher(argv, flags):
 
 
 def parse_array(spec):
-    """The task IDs of an --array SPEC (``0-4``, ``1,3,5-7``, ``%N`` ignored)."""
+    """The task IDs of an --array SPEC (``0-4``, ``1,3,5-7``, ``%N`` ignored: see
+    :func:`array_throttle`)."""
     ids = []
     for part in spec.split("%")[0].split(","):
         lo, _, hi = part.partition("-")
         ids += list(range(int(lo), int(hi or lo) + 1))
     return ids
+
+
+def array_throttle(spec):
+    """The N of an --array SPEC's ``%N`` (the most tasks at once), or None."""
+    return int(spec.split("%")[1]) if spec and "%" in spec else None
 
 
 def script_options(script):
@@ -281,8 +368,11 @@ def sbatch_job(state, jid):
             _done(state, jid, state="never", reason=f"DependencyNeverSatisfied ({dep})")
             return 0
     tasks = parse_array(spec["array"]) if spec["array"] else [None]
+    most = array_throttle(spec["array"]) or len(tasks)
     procs = []
     for task in tasks:
+        while sum(p.poll() is None for _, p in procs) >= most:       # %N: N tasks at once
+            time.sleep(0.05)
         env = dict(os.environ, SLURM_JOB_ID=jid if task is None else f"{jid}_{task}",
                    SLURM_NTASKS=spec["ntasks"], SLURM_JOB_NAME=spec["name"])
         if task is not None:

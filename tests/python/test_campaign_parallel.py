@@ -2,7 +2,15 @@
 (job arrays and a report job for a cluster), with stand-ins for lmp, mpirun, srun and sbatch
 (campaign_standins.py): the runs overlap in time, a seed's specimen is built once and never by
 two runs at once, a failure does not stop the others, the Slurm scripts map every task to its
-run and wait for what they need, and the whole Slurm campaign runs here end to end."""
+run and wait for what they need, and the whole Slurm campaign runs here end to end.
+
+No assertion depends on timing (issue 25): what must overlap or come first is made so by the
+stand-ins waiting on each other's marker files (``STANDIN_TOGETHER``: runs that wait until the
+others of their group have started; ``STANDIN_BUILD_UNTIL_<seed>``: a build held until given
+runs have ended; see campaign_standins.py). A campaign that runs them one after the other makes
+a stand-in wait past its deadline (120 s), and the test fails with a message saying what did not
+run at once; a campaign that runs them at once passes however slow the machine. "At most N at
+once" is read from the logged start and end events: the campaign enforces it."""
 
 import json
 import os
@@ -30,8 +38,10 @@ def site(tmp_path, dm2_env):
     deck.parent.mkdir()
     deck.write_text("# the stand-in lmp reads no deck\n")
     log = tmp_path / "events.jsonl"
+    # the sleeps of a build and an impact only make them take some time: no assertion depends
+    # on how long (the order and overlap the tests need are held by STANDIN_SYNC's markers)
     env = dict(dm2_env, PATH=f"{bin_dir}:{dm2_env['PATH']}", STANDIN_LOG=str(log),
-               STANDIN_BUILD_S="1.0", STANDIN_RUN_S="0.8",
+               STANDIN_BUILD_S="0.1", STANDIN_RUN_S="0.1", STANDIN_SYNC=str(tmp_path / "sync"),
                SBATCH_STANDIN_DIR=str(tmp_path / "slurm-state"))
     env["PYTHONPATH"] = f"{Path(__file__).parent}:{env.get('PYTHONPATH', '')}"
 
@@ -50,12 +60,26 @@ def site(tmp_path, dm2_env):
                 argv += ["--runs", str(self.camp)]
             proc = subprocess.run(argv, env=dict(env, **extra), cwd=tmp_path,
                                   capture_output=True, text=True, timeout=600)
+            self.no_deadline()
             if check:
                 assert proc.returncode == 0, f"{argv}:\n{proc.stdout}\n{proc.stderr[-3000:]}"
             return proc
 
         def events(self):
             return standins.events(log)
+
+        def no_deadline(self):
+            """Fail with their messages if stand-ins waited past their deadline for runs
+            that should have been in flight at the same time."""
+            late = [e["message"] for e in self.events() if e["event"] == "deadline"]
+            if late:
+                pytest.fail("\n".join(late), pytrace=False)
+
+        def wait_jobs(self):
+            """standins.wait_jobs, then :meth:`no_deadline`."""
+            ends = standins.wait_jobs(self.state)
+            self.no_deadline()
+            return ends
 
         def built(self, seed):
             (self.specimens).mkdir(parents=True, exist_ok=True)
@@ -93,8 +117,10 @@ def test_jobs_run_at_once_and_build_each_specimen_once(site):
     (never three), every run in its folder with its velocity and seed, each specimen built
     once, no two builds of one specimen at once, a seed's other runs start only once its
     specimen is built, and meanwhile the runs of the other seed go ahead of them."""
+    # the builders v89_s1 and v89_s2 each wait until the other has started (two at once);
+    # seed 2's build holds until seed 1's other runs have ended (they go ahead of seed 2's)
     local(site, "--seeds", 2, "--velocities", 89, 175, 250, "--jobs", 2,
-          STANDIN_BUILD_S="0.5", STANDIN_BUILD_S_2="3.0", STANDIN_RUN_S="0.5")
+          STANDIN_TOGETHER="v89_s1,v89_s2", STANDIN_BUILD_UNTIL_2="v175_s1,v250_s1")
     ev = site.events()
     assert [e for e in ev if e["event"] == "clash"] == []
     spans = intervals(ev)
@@ -121,8 +147,10 @@ def test_jobs_run_at_once_and_build_each_specimen_once(site):
 def test_runs_of_one_seed_wait_for_its_specimen_only(site):
     """One seed, 3 velocities, --jobs 3: the first run builds the specimen alone; the two
     others start when it is built (not when that run ends) and run together."""
+    # each of the three waits, after the build, until the two others have started: v89_s1
+    # ends only after they started, and the three are in flight at one time
     local(site, "--seeds", 1, "--velocities", 89, 175, 250, "--jobs", 3,
-          STANDIN_RUN_S="2.0")
+          STANDIN_TOGETHER="v89_s1,v175_s1,v250_s1")
     ev = site.events()
     assert [e for e in ev if e["event"] == "clash"] == []
     assert [e["run"] for e in ev if e["event"] == "build"] == ["v89_s1"]
@@ -136,7 +164,7 @@ def test_runs_of_one_seed_wait_for_its_specimen_only(site):
 def test_jobs_1_runs_one_after_the_other(site):
     site.built(1)
     site.built(2)
-    local(site, "--seeds", 2, "--velocities", 89, STANDIN_RUN_S="0.3")
+    local(site, "--seeds", 2, "--velocities", 89)
     spans = intervals(site.events())
     assert len(spans) == 2 and most_at_once(spans.values()) == 1
     # one run at a time keeps mpirun's own binding (one rank to a core)
@@ -377,9 +405,8 @@ def test_slurm_submit_end_to_end(site):
     report = site.root / "validation"
     p = site.run("--seeds", 1, "--seed0", 4, "--velocities", 89, 175, "--out", report,
                  "--slurm", folder, "--submit", "--ntasks-per-run", 2, "--lmp",
-                 site.bin / "lmp", STANDIN_DEMO="1", STANDIN_BUILD_S="0.5",
-                 STANDIN_RUN_S="0.3")
-    ends = standins.wait_jobs(state)
+                 site.bin / "lmp", STANDIN_DEMO="1")
+    ends = site.wait_jobs()
     subs = standins.submissions(state)
     assert [Path(s["script"]).name for s in subs] == ["builders.sh", "runs.sh", "report.sh"]
     ids = [s["id"] for s in subs]
@@ -411,12 +438,14 @@ def test_slurm_arrays_run_every_task_with_mpirun(site):
     """3 velocities x 2 seeds, --launcher mpirun, no analysis, the tasks of each array run at
     once by the stand-in: every run folder made by the task of its table row, with its
     velocity and seed, each specimen built once and no two builds at once."""
-    state = slurm_world(site)
+    slurm_world(site)
     folder = site.root / "slurm"
     site.run("--seeds", 2, "--velocities", 89, 175, 250, "--slurm", folder, "--submit",
              "--no-analyze", "--launcher", "mpirun", "--mpirun", site.bin / "mpirun", "--np",
-             3, "--lmp", site.bin / "lmp", STANDIN_BUILD_S="0.5", STANDIN_RUN_S="0.3")
-    ends = standins.wait_jobs(state)
+             3, "--lmp", site.bin / "lmp",
+             # the tasks of an array each wait until the others of that array have started
+             STANDIN_TOGETHER="v89_s1,v89_s2 v175_s1,v175_s2,v250_s1,v250_s2")
+    ends = site.wait_jobs()
     assert [e["state"] for e in ends.values()] == ["ok", "ok"], ends
     ev = site.events()
     assert [e for e in ev if e["event"] == "clash"] == []
@@ -429,5 +458,6 @@ def test_slurm_arrays_run_every_task_with_mpirun(site):
     assert len(table(folder)) == 6
     spans = intervals(ev)
     assert most_at_once([spans["v89_s1"], spans["v89_s2"]]) == 2       # one array, at once
+    assert most_at_once([spans[f"v{v}_s{s}"] for v in (175, 250) for s in (1, 2)]) == 4
     assert re.search(r"\[dm2 campaign\] task 0: .*v89_s1 complete",
                      next((folder / "logs").glob("dm2-builders-*_0.out")).read_text())
