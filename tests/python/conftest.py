@@ -152,3 +152,13 @@ def plugin_list_entries(text):
 @pytest.fixture(scope="session")
 def plugin_entries():
     return plugin_list_entries
+
+
+@pytest.fixture
+def live_process():
+    """A process that lives through the test (a sleep), its pid: the holder of a run folder
+    or a specimen that is still running."""
+    proc = subprocess.Popen(["sleep", "300"])
+    yield proc.pid
+    proc.kill()
+    proc.wait()

@@ -633,15 +633,6 @@ def hold_of(pid, deck, host=None, start=None, since="2026-12-01 12:00:00 +0000")
 
 
 @pytest.fixture
-def live_process():
-    """A process that lives through the test (a sleep), its pid."""
-    proc = subprocess.Popen(["sleep", "300"])
-    yield proc.pid
-    proc.kill()
-    proc.wait()
-
-
-@pytest.fixture
 def dead_pid():
     """The pid of a process that has ended."""
     proc = subprocess.Popen(["true"])

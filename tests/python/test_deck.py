@@ -99,14 +99,6 @@ def test_message_text_safe_for_lammps_print():
 # the hold
 
 
-@pytest.fixture
-def sleeper():
-    proc = subprocess.Popen(["sleep", "300"])
-    yield proc.pid
-    proc.kill()
-    proc.wait()
-
-
 def test_hold_taken_and_released(tmp_path):
     lock = tmp_path / "run" / ".lock"
     ok, notes, error = deck.take_hold("impact.in", str(lock), os.getpid())
@@ -130,14 +122,14 @@ def test_hold_of_this_process_not_refused(tmp_path):
     assert lock.read_text() == text
 
 
-def test_hold_of_another_live_process_refused(tmp_path, sleeper):
+def test_hold_of_another_live_process_refused(tmp_path, live_process):
     lock = tmp_path / "p.lock"
-    assert deck.take_hold("build_polycrystal.in", str(lock), sleeper)[0]
+    assert deck.take_hold("build_polycrystal.in", str(lock), live_process)[0]
     ok, notes, error = deck.take_hold("build_polycrystal.in", str(lock), os.getpid())
-    assert not ok and f"is held by another deck, pid {sleeper}" in error
+    assert not ok and f"is held by another deck, pid {live_process}" in error
     # nor does another process release it
     assert not deck.release(str(lock), os.getpid())
-    assert json.loads(lock.read_text())["pid"] == sleeper
+    assert json.loads(lock.read_text())["pid"] == live_process
 
 
 def test_hold_of_an_ended_process_cleared(tmp_path):
