@@ -73,3 +73,37 @@ def test_copper_in_as_lammps_evaluates_it(make_lammps):
     for name, value in ours.items():
         # index-style variables come back as strings
         assert float(lmp.extract_variable(name)) == pytest.approx(value, rel=1e-14), name
+
+
+@pytest.mark.parametrize("name", ["lattice", "heat", "impact"])
+def test_examples_write_out_copper_in_s_values(name, tmp_path):
+    """The examples (examples/in.*, self-contained as LAMMPS's examples are) write copper's
+    values out: each is copper.in's (C_n at 89 m/s as written, to its 3 digits: 25.9 for
+    25.906), so that no example runs another material (they had alpha 53.4e-3, an earlier
+    calibration, while saying "as inputs/copper.in")."""
+    from dm2tools.copper import deck_variables
+
+    copper = deck_variables(v=89.0)
+    # the example's head: its variable lines before its first command (units si)
+    lines = (REPO / "examples" / f"in.{name}").read_text().splitlines()
+    head = lines[:next(k for k, line in enumerate(lines) if line.startswith("units"))]
+    (tmp_path / "head.in").write_text("\n".join(head) + "\n")
+    example = deck_variables(tmp_path / "head.in")
+    shared = [k for k in ("d", "mass", "alpha", "cv", "lambda") if k in example]
+    assert {"d", "mass", "alpha"} <= set(shared)
+    for key in shared:
+        assert example[key] == pytest.approx(copper[key], rel=1e-12), key
+    if "cn" in example:
+        assert example["cn"] == pytest.approx(copper["cn"], abs=0.05)
+    if "v" in example:
+        assert example["v"] == 89.0
+
+
+def test_smoke_deck_includes_copper_in():
+    """inputs/smoke.in takes copper's values from copper.in (include), none of its own."""
+    text = (REPO / "inputs" / "smoke.in").read_text()
+    assert "include         ${copper}" in text and "variable copper index copper.in" in text
+    own = [line for line in text.splitlines()
+           if line.split()[:1] == ["variable"] and line.split()[1] in
+           ("d", "mass", "alpha", "cn", "rho0", "rmin", "rmax", "m_exp", "n_exp")]
+    assert own == []
