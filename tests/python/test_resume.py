@@ -15,11 +15,13 @@ box, which LAMMPS sets anew when the resumed run starts. Without pair dm2's cont
 the checkpoint's step (the damping forces recomputed from full-step velocities), the energy
 series differs by ~1e-6 and the dumps in their 5th digit: the tolerances below catch that.
 
-No assertion depends on when the kill lands. The tests kill a run once its outputs reach a
-checkpoint (step 4000, or the build's first stage), but on a faster or a loaded machine the
-run may be further on, or a kill -9 may lose the tail of a gzip stream: what they assert holds
-whichever checkpoint the resume goes on from (one the killed run listed in checkpoints.txt, or
-the stage its build's .ckpt.vars names), and the resumed outputs equal the straight run's.
+No assertion depends on when the kill lands. An impact run is stopped at a known step by
+impact.in's -var halt_at (the run halts at the first dump step at or after it, HALT_PAST steps
+after the checkpoint, and waits there): the test kills it there with kill -9 once its outputs
+reach that checkpoint, however fast or loaded the machine (watching the files alone, a run of
+10,000 steps in 2 s finished before a loaded watcher saw step 4000), and the resume goes on
+from that checkpoint. A build is killed once its checkpoint of a stage is written: the test
+reads the stage of the checkpoint left, and what it asserts holds whichever stage that is.
 """
 
 import gzip
@@ -39,6 +41,15 @@ SMALL = ["-var", "width", "24e-6", "-var", "length", "36e-6", "-var", "seed", "4
 # 10000 steps, checkpoints every 2000: killed after the one at step 4000
 RUN = ["-var", "tend", "100e-9", "-var", "checkpoint_ns", "20"]
 KILL_AFTER = 4000
+# where a killed run halts (-var halt_at): this many steps after its checkpoint, 10 dump
+# frames, so that the tail of the gzip stream that a kill -9 loses (less than one frame) cannot
+# take the checkpoint's frame with it
+HALT_PAST = 500
+
+
+def halt(after_step):
+    """The -var that stops a run HALT_PAST steps after the checkpoint of after_step."""
+    return ["-var", "halt_at", str(after_step + HALT_PAST)]
 # energy.txt: difference resumed vs straight relative to the total energy (measured 1.3e-13;
 # a damping force from full-step velocities gives ~1e-6)
 ENERGY_RTOL = 1e-11
@@ -143,9 +154,9 @@ def resumed_step(proc):
 
 
 def run_killed(repo_root, dm2_env, cmd, out, after_step):
-    """Start cmd, kill -9 its process group once it can be resumed from the checkpoint of
-    after_step (outputs_reach: a fixed wait after the checkpoint file appeared lost the race
-    on a loaded machine, and the resume went back to the checkpoint before)."""
+    """Start cmd (with halt(after_step): it halts there and waits), kill -9 its process group
+    once it can be resumed from the checkpoint of after_step (outputs_reach)."""
+    assert "halt_at" in cmd, "a killed run must halt at a known step"
     proc = subprocess.Popen(cmd, cwd=repo_root / "inputs", env=dm2_env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
@@ -263,8 +274,8 @@ def test_killed_run_resumed_equals_straight_run(repo_root, dm2_env, lmp, spec, n
         {"complete": True, "last_step": 10000, "resumed": 0}
     assert not list(straight.glob("checkpoint.*")), "checkpoints left after the run"
 
-    run_killed(repo_root, dm2_env, command(lmp, dm2_env, spec, killed, np_, fmtvar), killed,
-               KILL_AFTER)
+    run_killed(repo_root, dm2_env, command(lmp, dm2_env, spec, killed, np_,
+                                           fmtvar + halt(KILL_AFTER)), killed, KILL_AFTER)
     # without resume or overwrite the deck refuses the folder and leaves it as it is
     before = sorted(p.name for p in killed.iterdir())
     proc = run(repo_root, dm2_env, command(lmp, dm2_env, spec, killed, np_, fmtvar), ok=False)
@@ -272,10 +283,10 @@ def test_killed_run_resumed_equals_straight_run(repo_root, dm2_env, lmp, spec, n
     assert "holds an incomplete run: -var resume yes continues it" in proc.stdout
     assert sorted(p.name for p in killed.iterdir()) == before
 
-    listed = listed_checkpoints(killed)
+    assert listed_checkpoints(killed) == {2000, 4000}
     proc = run(repo_root, dm2_env,
                command(lmp, dm2_env, spec, killed, np_, fmtvar + ["-var", "resume", "yes"]))
-    assert resumed_step(proc) in listed, (resumed_step(proc), listed)
+    assert resumed_step(proc) == KILL_AFTER
     assert json.loads((killed / "complete.json").read_text()) == \
         {"complete": True, "last_step": 10000, "resumed": 1}
     assert sorted(p.name for p in killed.iterdir() if not p.name.startswith(".")) == \
@@ -319,14 +330,15 @@ def test_run_folder_guard(repo_root, dm2_env, lmp, spec, tmp_path):
 
 def test_resume_with_other_parameters_is_refused(repo_root, dm2_env, lmp, spec, tmp_path):
     out = tmp_path / "other"
-    run_killed(repo_root, dm2_env, command(lmp, dm2_env, spec, out), out, 2000)
+    run_killed(repo_root, dm2_env, command(lmp, dm2_env, spec, out, extra=halt(2000)), out,
+               2000)
     # a checkpoint torn by a kill (written at the step of the last energy row, the kill before
     # the deck listed it in checkpoints.txt) is passed over for the last listed one
     last = int(np.loadtxt(out / "energy.txt")[-1, 0])
     torn = out / f"checkpoint.{last}.restart"
     if not torn.exists():
         torn.write_bytes(b"LAMMPS restart torn by kill -9")
-    listed = listed_checkpoints(out)
+    assert listed_checkpoints(out) == {2000}
     proc = run(repo_root, dm2_env, command(lmp, dm2_env, spec, out, extra=[
         "-var", "resume", "yes", "-var", "v", "90"]), ok=False)
     assert proc.returncode != 0
@@ -334,21 +346,24 @@ def test_resume_with_other_parameters_is_refused(repo_root, dm2_env, lmp, spec, 
     assert not (out / "complete.json").exists()
     # with its own parameters it resumes
     proc = run(repo_root, dm2_env, command(lmp, dm2_env, spec, out, extra=["-var", "resume", "yes"]))
-    assert resumed_step(proc) in listed, (resumed_step(proc), listed)
+    assert resumed_step(proc) == 2000
     assert json.loads((out / "complete.json").read_text())["resumed"] == 1
 
 
 def test_incomplete_run_without_checkpoint(repo_root, dm2_env, lmp, spec, tmp_path):
     out = tmp_path / "nockpt"
-    run_killed_at_start = command(lmp, dm2_env, spec, out, extra=["-var", "checkpoint_ns", "0"])
-    proc = subprocess.Popen(run_killed_at_start, cwd=repo_root / "inputs", env=dm2_env,
+    run_killed_early = command(lmp, dm2_env, spec, out, extra=["-var", "checkpoint_ns", "0",
+                                                               "-var", "halt_at", "2000"])
+    proc = subprocess.Popen(run_killed_early, cwd=repo_root / "inputs", env=dm2_env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     t0 = time.time()
-    while not (out / "energy.txt").is_file() or len((out / "energy.txt").read_text()) < 2000:
+    while _last_int(r"^(\d+)\s", (out / "energy.txt").read_text()
+                    if (out / "energy.txt").is_file() else "") < 2000:
         assert proc.poll() is None and time.time() - t0 < 600
         time.sleep(0.02)
     kill9(proc, out)
+    assert not (out / "complete.json").exists()
     proc = run(repo_root, dm2_env, command(lmp, dm2_env, spec, out, extra=[
         "-var", "resume", "yes", "-var", "checkpoint_ns", "0"]), ok=False)
     assert "holds an incomplete run without a checkpoint: it cannot be resumed" in proc.stdout

@@ -74,7 +74,7 @@ IMPACT = {
     "wall_pitch": "0.125", "gzip": "1", "shear": "0", "friction": "0", "yield": "0",
     "tdamp": "0", "heat": "1", "kt_v": "5.0e10", "gammay_v": "0.002", "gammares_v": "0.01",
     "mu_v": "0.3", "rs_v": "1.008e-6", "gb_alpha": "-1", "gb_rmax": "-1",
-    "checkpoint_ns": "-1"}
+    "checkpoint_ns": "-1", "halt_at": "0"}
 
 #: {deck: {numeric variable: example}}: impact.in passes its -var values on to the builder it
 #: runs when the specimen is missing, so it checks the builders' variables too
