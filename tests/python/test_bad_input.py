@@ -500,6 +500,8 @@ IMPACT = [
     ("kt_v", "-1", "kt_v, mu_v, gammay_v and gammares_v must be >= 0"),
     ("rs_v", "1.02e-6", "rs_v must be in (r0, rmax] = (1e-06, 1.01e-06] m, got 1.02e-6"),
     ("dim", "4", "dim must be 2 or 3 (got 4)"),
+    ("halt_at", "-5", "halt_at must be 0 (no halt) or a step > 0, got -5"),
+    ("halt_at", "2.5", "halt_at must be 0 (no halt) or a step > 0, got 2.5"),
     # not a number, or beyond a double (tools/dm2tools/deck.py, before LAMMPS sees them)
     ("v", "abc", "v must be a number: digits with an optional minus sign, decimal point and "
                  "exponent, such as 89.0, got abc"),
