@@ -148,3 +148,164 @@ def test_run_metrics_of_a_crack_in_compression(tmp_path):
     # links along x: across the wave; the positions from the dump frame nearest 8.1 ns
     assert cc["orientation"]["counts"] == [0, 0, 8]
     assert "lateral tension" in cc["cause"]
+    # the chance floor, from the run's own frames: 8 breaks at random rarely make a crack, so
+    # L* is the 3 um of a crack and the planted one is above it
+    ch = cc["chance"]
+    assert ch["draws"] == 20 and ch["n_breaks"] == 8 and ch["n_placed"] == 8
+    assert cc["floor_length"] == pytest.approx(3e-6) and cc["n_cracks_above_floor"] == 1
+    assert ch["excess"] == pytest.approx(1 - ch["random_mean"])
+
+
+# ---------------------------------------------------------------------------------------------
+# the chance floor (lammps-pkg-dm2/doc/model.md §8, "R12: cracks above the chance floor")
+
+
+class Params:
+    """What chance_floor reads of a run's parameters."""
+    impact_time, dt, rmax = 0.0, 1e-11, 1.01 * UM
+
+
+class Frames:
+    """A FrameStore's ``steps`` and ``frame(i, params).pos``: a lattice at rest, 0.5 ns apart."""
+
+    def __init__(self, pos, n=31):
+        self.pos, self.steps = pos, np.arange(n) * 50
+
+    def frame(self, i, params):
+        from types import SimpleNamespace
+        return SimpleNamespace(pos=self.pos)
+
+
+FRONT = {"t0": 0.0, "front_speed": 4000.0}          # the front 4 um above the impact end per ns
+
+
+@pytest.fixture(scope="module")
+def grains():
+    return make_grains()
+
+
+def make_grains():
+    """A 48 x 60 um hexagonal packing with 30 Voronoi grains; its reference state; the
+    interior link sites, found here by brute force (same grain, closer than 1.01 um, minimum
+    image across x): their midpoints."""
+    from types import SimpleNamespace
+
+    from dm2tools.synthetic import hex_lattice, voronoi_grains
+
+    pos = hex_lattice(48, 35, y0=0.5 * UM)
+    mol = voronoi_grains(pos, 30, WIDTH, np.random.default_rng(4))
+    ref = SimpleNamespace(mol=mol, specimen=np.ones(len(pos), bool), width=WIDTH, x0=0.0,
+                          y_impact=0.0)
+    sites = []
+    for i in range(len(pos)):
+        d = pos - pos[i]
+        d[:, 0] -= WIDTH * np.round(d[:, 0] / WIDTH)
+        near = np.nonzero((np.hypot(d[:, 0], d[:, 1]) < 1.01 * UM) & (mol == mol[i])
+                          & (np.arange(len(pos)) > i))[0]
+        for j in near:
+            sites.append((np.mod(pos[i, 0] + 0.5 * d[j, 0], WIDTH), pos[i, 1] + 0.5 * d[j, 1]))
+    return pos, ref, np.array(sites)
+
+
+def random_breaks(sites, n, seed, t_range=(5e-9, 12e-9)):
+    """``n`` breaks at random interior link sites behind the front at random times (the
+    test's own sampler): a breaks dict of interior tension breaks."""
+    rng = np.random.default_rng(seed)
+    t = rng.uniform(*t_range, n)
+    xy = []
+    for tb in t:
+        ok = np.nonzero((sites[:, 1] > 3 * UM) & (sites[:, 1] < FRONT["front_speed"] * tb))[0]
+        xy.append(sites[rng.choice(ok)])
+    xy = np.array(xy)
+    return {"time": t, "x": xy[:, 0], "y": xy[:, 1], "gb": np.zeros(n, int),
+            "kind": np.ones(n, int)}
+
+
+def floor_of(breaks, pos, ref):
+    from dm2tools.analysis.cracks import chance_floor
+
+    mask = np.ones(len(breaks["time"]), bool)
+    real = find_cracks(breaks["x"], breaks["y"], WIDTH)
+    return real, chance_floor(breaks, mask, Frames(pos), Params, ref, FRONT,
+                              real["crack_lengths"])
+
+
+def test_interior_sites_are_the_grains_link_midpoints(grains):
+    """interior_sites gives the brute-force list of the fixture: the same number of sites (every
+    same-grain neighbour pair once) at the same midpoints (each within 1e-12 m of one of the
+    brute force's, across the periodic boundary too).
+
+    Slips this catches (tried): the minimum image left out of the midpoint (the pairs across
+    x = 0 put at the width's middle); the grain test left out (grain-boundary pairs counted)."""
+    from scipy.spatial import cKDTree
+
+    from dm2tools.analysis.cracks import interior_sites
+
+    pos, ref, sites = grains
+    got = interior_sites(pos, ref.mol, ref.specimen, WIDTH, 0.0, 1.01 * UM)
+    assert len(got) == len(sites)
+    d, _ = cKDTree(np.mod(sites, [WIDTH, 1.0]), boxsize=[WIDTH, 1.0]).query(
+        np.mod(got, [WIDTH, 1.0]))
+    assert d.max() < 1e-12
+
+
+def test_floor_length_is_the_first_grid_length_below_one_random_crack():
+    """4 draws whose cracks are, pooled, 5.05, 4.3, 4.0, 3.5, 3.2 and 3.0 um: at 3.5 um the draws
+    give 4/4 = 1 crack on average (not fewer than one), at 3.6 um 3/4: L* = 3.6 um. With fewer
+    cracks than draws, L* is the 3 um of a crack itself.
+
+    Slips this catches (tried): the N-th longest taken as L* itself (3.5 um: one crack on
+    average, not fewer); the (N+1)-th longest instead of the N-th."""
+    from dm2tools.analysis.cracks import floor_length
+
+    draws = [[5.05e-6, 3.0e-6], [4.3e-6], [4.0e-6, 3.2e-6], [3.5e-6]]
+    ell, mean = floor_length(draws)
+    assert ell == pytest.approx(3.6e-6) and mean == pytest.approx(0.75)
+    assert floor_length([[4e-6], [], [], []]) == (pytest.approx(3e-6), pytest.approx(0.25))
+
+
+def test_random_breaks_give_no_crack_above_the_floor(grains):
+    """300 breaks placed at random (the test's own sampler, 8 independent sets) over the same
+    sites as the floor's: chance alone makes several cracks of >= 3 um (the floor's random mean
+    is well above one), but above L* a random set has on average fewer than one -- as the floor
+    says of its own draws (random_mean_at_floor < 1). Over the 8 sets the mean count above the
+    floor must be below 1 + 3 sqrt(1/8) = 2.06 (a count of mean < 1 has a standard deviation
+    <= 1, and the mean of 8 of them 1/sqrt 8), and the mean excess at 3 um (real minus the
+    random mean) within 3 standard errors of 0 (the draws' std / sqrt 8 each way, doubled for
+    the floor's own 20 draws being a sample too).
+
+    Slip this catches (tried): the random sites taken anywhere in the specimen above 3 um,
+    not behind the front at the break's time: a sparser random set, a floor too low, real
+    random sets above it."""
+    pos, ref, sites = grains
+    counts, excess, spread = [], [], []
+    for seed in range(8):
+        real, ch = floor_of(random_breaks(sites, 300, seed), pos, ref)
+        assert ch["n_placed"] == 300 and ch["random_mean"] > 2
+        assert ch["random_mean_at_floor"] < 1 and ch["floor_length"] > 3e-6
+        counts.append(ch["n_cracks_above_floor"])
+        excess.append(ch["excess"])
+        spread.append(ch["random_std"])
+    assert np.mean(counts) < 1 + 3 * np.sqrt(1 / 8)
+    assert abs(np.mean(excess)) < 3 * np.sqrt(2) * np.mean(spread) / np.sqrt(8)
+
+
+def test_a_planted_crack_is_found_above_the_floor(grains):
+    """The same 300 random breaks and a line of 11 breaks 1 um apart across the wave (a 10 um
+    crack): it is a crack longer than L* (which, on 311 random breaks, stays below 10 um), so
+    the count above the floor is at least one and its longest crack at least 10 um.
+
+    Slip this catches (tried): every random break placed below one front, the earliest
+    break's, instead of its own time's: the random breaks crammed into the lower region
+    cluster more, L* rises above the 10 um crack, which is then lost."""
+    pos, ref, sites = grains
+    br = random_breaks(sites, 300, 0)
+    line_x = (10.0 + np.arange(11)) * UM
+    for key, extra in (("time", np.full(11, 10e-9)), ("x", line_x),
+                       ("y", np.full(11, 25.3 * UM)), ("gb", np.zeros(11, int)),
+                       ("kind", np.ones(11, int))):
+        br[key] = np.concatenate([br[key], extra])
+    real, ch = floor_of(br, pos, ref)
+    assert ch["floor_length"] < 10e-6
+    assert ch["n_cracks_above_floor"] >= 1
+    assert real["crack_lengths"][0] >= 10e-6 - 1e-12

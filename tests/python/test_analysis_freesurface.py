@@ -110,3 +110,75 @@ def test_jump_conditions_of_copper():
     assert COPPER.pressure(250.0) / 1e9 == pytest.approx(9.63, abs=0.01)
     assert COPPER.density(250.0) / 1e3 == pytest.approx(9.48, abs=0.01)
     assert COPPER.grady_viscosity(COPPER.pressure(89.0)) == pytest.approx(25.9, abs=0.1)
+
+
+# ---------------------------------------------------------------------------------------------
+# the sampling error of du_FS (R5-R9: one measurement; lammps-pkg-dm2/doc/model.md §8)
+
+
+@pytest.mark.parametrize("n", [5, 6])
+def test_the_sampling_error_covers_at_its_stated_rate(n):
+    """du_FS is a standard deviation s over n grains; its stated error is s / sqrt(2 (n - 1)).
+    On R = 20000 samples of n normal values (sigma 10), the interval s +- error holds sigma in
+    a fraction that must equal the exact one for a normal population -- (n - 1) s^2 / sigma^2
+    is chi^2 with n - 1 degrees of freedom, and sigma is inside when s / sigma is in
+    [1/(1 + k), 1/(1 - k)], k = 1/sqrt(2 (n - 1)) -- within 4 binomial standard deviations
+    (sqrt(p (1 - p) / R) = 0.0034: 0.013). That exact fraction (0.654 at n = 5, 0.660 at n = 6)
+    is itself within 0.03 of the nominal one standard deviation, 0.683: the first-order error
+    is what it says at these n.
+
+    Slips this catches (tried): the error written s / sqrt(2 n) (coverage 0.62 at n = 6) or
+    s / sqrt(n - 1) (0.85)."""
+    from scipy.stats import chi2, norm
+
+    from dm2tools.analysis.freesurface import std_standard_error
+
+    reps, sigma = 20000, 10.0
+    rng = np.random.default_rng(12345 + n)
+    s = rng.normal(0.0, sigma, size=(reps, n)).std(axis=1, ddof=1)
+    err = np.array([std_standard_error(x, n) for x in s])
+    covered = float(np.mean(np.abs(s - sigma) <= err))
+    k = 1.0 / np.sqrt(2.0 * (n - 1))
+    exact = (chi2.cdf((n - 1) / (1 - k) ** 2, n - 1) - chi2.cdf((n - 1) / (1 + k) ** 2, n - 1))
+    assert covered == pytest.approx(exact, abs=4 * np.sqrt(exact * (1 - exact) / reps))
+    assert exact == pytest.approx(norm.cdf(1) - norm.cdf(-1), abs=0.03)
+
+
+def test_the_metrics_carry_the_sampling_error():
+    """summary(): n_median the grains with a velocity at the median point (one grain's history
+    set to NaN: n falls by one), du_fs_se = du_FS / sqrt(2 (n - 1)), du_p_over_up_se = that / (2
+    v), R9's re_se = Re x the same relative error, exactly. The bootstrap beside it: on n = 200
+    values at the normal's quantiles (kurtosis ~3) it is the first-order error within 6 % (its
+    own Monte Carlo error with 2000 resamples is 1/sqrt(2 x 2000) = 1.6 %, x 3, plus the 1 %
+    the quantiles' kurtosis puts between the two); on n = 5 such values it is lower (a resample
+    of 5 values repeats some), as the report says.
+
+    Slips this catches (tried): n taken as all the grains (the NaN one counted); du_p_over_up_se
+    without the 1/2 of du_p = du_FS / 2; re_se from the absolute error."""
+    from scipy.stats import norm
+
+    from dm2tools.analysis.freesurface import (bootstrap_std_error, reynolds_summary,
+                                               std_standard_error)
+
+    t, u, _ = histories(ngrains=7)
+    u[:, 3] = np.nan
+    s = surface_dispersion(t, u, V)
+    m = s.summary()
+    assert m["n_grains"] == 7 and m["n_median"] == 6
+    assert m["du_fs_se"] == pytest.approx(s.du_fs / np.sqrt(10.0), rel=1e-12)
+    assert m["du_fs_rse"] == pytest.approx(1 / np.sqrt(10.0), rel=1e-12)
+    assert m["du_p_over_up_se"] == pytest.approx(s.du_fs / np.sqrt(10.0) / (2 * V), rel=1e-12)
+    params = RunParams(v=V, dt=1e-11, dump_every=50, width=48e-6, y_wall=0.0, eta=25.9,
+                       **MATERIAL_KEYS)
+
+    class NoReference:
+        specimen = np.zeros(0, dtype=bool)
+
+    re = reynolds_summary(s, params, NoReference())
+    assert re["re_se"] == pytest.approx(re["re"] / np.sqrt(10.0), rel=1e-12)
+    x = norm.ppf((np.arange(200) + 0.5) / 200)
+    assert bootstrap_std_error(x) == pytest.approx(std_standard_error(x.std(ddof=1), 200),
+                                                   rel=0.06)
+    x5 = norm.ppf((np.arange(5) + 0.5) / 5)
+    assert bootstrap_std_error(x5) < std_standard_error(x5.std(ddof=1), 5)
+    assert np.isnan(std_standard_error(3.0, 1)) and np.isnan(bootstrap_std_error([1.0]))

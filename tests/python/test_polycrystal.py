@@ -177,6 +177,45 @@ def test_compacted_grains_keep_their_lattice(small):
     assert np.median(order) > 0.7, f"grain order {np.round(order, 2)}"
 
 
+#: the grains at their own lattice spacing (geometry of the data file, dm2tools.specimen): the
+#: same-grain pairs within 1.01 d at a mean r/d of at most 1.0002 (a residual strain of 2e-4,
+#: ~0.03 GPa of copper's lattice modulus 1.4e11 Pa: the size the residual-stress bound allows)
+#: and fewer than 1 % of them beyond 1.005 d (half-way to rmax). Measured: the small specimen
+#: 1.00010 / 0.5 %, the default one of seed 12345 1.00012 / 0.5 %; with the first version's
+#: anneal (anneal all, every link yielding) 1.0024 / 20 %
+PRESTRETCH_MEAN_MAX, PRESTRETCH_BEYOND_MAX = 1.0002, 0.01
+
+
+def test_grains_are_not_pre_stretched(small):
+    """The anneal relieves the boundaries, not the grain interiors: the grains' lattices are
+    at their natural spacing (the bounds above), from the data file alone."""
+    from dm2tools import specimen
+
+    stats, _ = specimen.lattice_stretch(*specimen.read_data(small["dir"] / "small.data"))
+    # the lattice is what is measured: a perfect one has 3 nearest-neighbour pairs per element,
+    # the grains here ~2.25 (boundaries, defects of the compaction); fewer than 2 would mean the
+    # pairs of the lattice were missed
+    assert stats["pairs"] > 2 * small["summary"]["n_elements"]
+    assert stats["mean_r_over_d"] <= PRESTRETCH_MEAN_MAX, stats
+    assert stats["fraction_beyond_1.005d"] < PRESTRETCH_BEYOND_MAX, stats
+
+
+def test_the_first_anneal_alone_pre_stretches_the_grains(lmp, dm2_env, tmp_path):
+    """The same specimen with the first stage of the anneal alone (-var anneal all: the
+    temporary yield on every link, the slip of leaving the interior links yielding): the
+    grains keep the plastic stretch of their links, beyond both bounds, so the test above
+    can fail; its residual stress is within the bound all the same."""
+    from dm2tools import specimen
+
+    build(lmp, dm2_env, tmp_path, dict(SMALL, prefix="all", anneal="all"))
+    stats, _ = specimen.lattice_stretch(*specimen.read_data(tmp_path / "all.data"))
+    assert stats["mean_r_over_d"] > PRESTRETCH_MEAN_MAX + 5e-4, stats
+    assert stats["fraction_beyond_1.005d"] > 5 * PRESTRETCH_BEYOND_MAX, stats
+    summary = json.loads((tmp_path / "all_summary.json").read_text())
+    assert summary["anneal_stages"] == 1
+    assert summary["eq1_gb_abs_syy_max_GPa"] <= RESIDUAL_BOUND_GPA
+
+
 # ---------------------------------------------------------------------------------------------
 # grains and links, from the restart
 

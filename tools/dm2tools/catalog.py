@@ -18,7 +18,7 @@ from .analysis.ejecta import Ejecta, break_summary
 from .analysis.freesurface import (FreeSurfaceVelocity, from_grain_histories,
                                    reynolds_summary)
 from .analysis.front import ShockFront
-from .analysis.stress import ShockStress
+from .analysis.stress import ShockStress, unloaded_density
 from .analysis.vortices import Vortices
 from .registry import AnalysisSpec, CliOption, Figure, Registry, ReportRow
 from .tabulate import Cell, fmt_stats, stats
@@ -90,7 +90,10 @@ def _front_extra(groups):
                      f"{c.mean_only('front.at_time.p95', UM)} µm, roughness "
                      f"{c.q('front.at_time.std', UM, 2)} µm")
     parts.append(f"U_s = {c.q('front.shock_speed', 1, 4, 'm/s')} (jump conditions "
-                 f"{c.q('front.shock_speed_jump', 1, 4, 'm/s')})")
+                 f"{c.q('front.shock_speed_jump', 1, 4, 'm/s')}; anchors: porous copper's "
+                 f"Hugoniot at the specimen's ρ00 "
+                 f"{c.q('stress.porous_hugoniot_shock_speed', 1, 4, 'm/s')}, the lattice's "
+                 f"c_L {_lattice().c_l:.4g} m/s, `dm2 anchors`)")
     return {89: "; ".join(parts)}
 
 
@@ -125,23 +128,46 @@ def _stress_metrics(ctx):
     stress = ctx.analysis("stress")
     if stress is None:
         return None
-    return {"stress": stress.summary(shock_speed=_front_shock_speed(ctx))}
+    run = ctx.run
+    density = unloaded_density(run.params, run.reference, run.path)
+    return {"stress": stress.summary(shock_speed=_front_shock_speed(ctx), density=density)}
+
+
+def _lattice():
+    """The calibrated lattice's sound speeds (an independent anchor, :mod:`dm2tools.anchors`)."""
+    from .anchors import lattice_sound_speeds
+    return lattice_sound_speeds()
 
 
 def _stress_project(groups):
     c = Cell(groups, 250)
-    return c.done(f"p = {c.q('stress.pressure', GPA, 3, 'GPa')}; longitudinal -σyy = "
-                  f"{c.q('stress.stress_yy', GPA, 3, 'GPa')}; jump conditions "
-                  f"{c.q('stress.pressure_jump', GPA, 3, 'GPa')}; ρ0 U_s u_p with the "
-                  f"measured U_s, u_p: {c.q('stress.pressure_momentum_jump', GPA, 3, 'GPa')}")
+    return c.done(f"−σyy of the steady state = {c.q('stress.stress_yy_steady', GPA, 3, 'GPa')} "
+                  f"(spread over its frames {c.q('stress.stress_yy_steady_std', GPA, 2, 'GPa')}; "
+                  f"{c.q('stress.n_steady_per_frame', 1, 3)} elements per frame in "
+                  f"{c.q('stress.frames_steady', 1, 3)} frames), p of the same elements "
+                  f"{c.q('stress.pressure_steady', GPA, 3, 'GPa')}; with the cut on each "
+                  f"element's u_y: −σyy {c.q('stress.stress_yy_steady_elementwise', GPA, 3, 'GPa')}"
+                  f"; momentum jump ρ00 U_s v = {c.q('stress.stress_momentum_jump', GPA, 3, 'GPa')}"
+                  f" (ρ00 = {c.q('stress.density_unloaded', 1, 4)} ρ0, U_s "
+                  f"{c.q('stress.shock_speed', 1, 4, 'm/s')}); anchors: porous copper's "
+                  f"Hugoniot at ρ00 {c.q('stress.porous_hugoniot_pressure', GPA, 3, 'GPa')}, "
+                  f"ρ00 (c0 + s v) v "
+                  f"{c.q('stress.solid_speed_porous_density_pressure', GPA, 3, 'GPa')}, solid "
+                  f"jump conditions {c.q('stress.pressure_jump', GPA, 3, 'GPa')}; the former "
+                  f"definition (from 4 µm behind the front): p "
+                  f"{c.q('stress.pressure', GPA, 3, 'GPa')}, −σyy "
+                  f"{c.q('stress.stress_yy', GPA, 3, 'GPa')}")
 
 
 def _stress_extra(groups):
     c = Cell(groups, 250)
     if not c.runs:
         return {}
-    return {250: f"−σyy {c.q('stress.stress_yy', GPA, 3, 'GPa')}, jump conditions "
-                 f"{c.q('stress.pressure_jump', GPA, 3, 'GPa')}"}
+    return {250: f"p {c.q('stress.pressure_steady', GPA, 3, 'GPa')}; momentum jump ρ00 U_s v "
+                 f"{c.q('stress.stress_momentum_jump', GPA, 3, 'GPa')} (ρ00 = "
+                 f"{c.q('stress.density_unloaded', 1, 4)} ρ0); anchors: porous Hugoniot at ρ00 "
+                 f"{c.q('stress.porous_hugoniot_pressure', GPA, 3, 'GPa')}, solid jump "
+                 f"conditions {c.q('stress.pressure_jump', GPA, 3, 'GPa')}"}
 
 
 REGISTRY.register(AnalysisSpec(
@@ -152,13 +178,18 @@ REGISTRY.register(AnalysisSpec(
     uses=("front",),
     rows=("R1",),
     report_rows=(ReportRow(
-        id="R1", figure="steady shock pressure behind the front, 250 m/s", paper="8.0 GPa",
+        id="R1", figure="steady shock stress behind the front, 250 m/s", paper="8.0 GPa",
         experiment="jump conditions 9.6 GPa", project=_stress_project, extra=_stress_extra,
-        how="per frame, mean of press = -(σxx+σyy)/2 (compute dm2/stress/atom, Eq. 1) over "
-            "the elements from 3 µm above the impact end to 4 µm below the front of their "
-            "2 µm column, in the frames with the mean front 15 µm in and still inside; mean "
-            "over those frames"),),
-    summary_items=(("p behind front (GPa)", "stress.pressure", GPA, 3),
+        how="per frame, the mean −σyy (compute dm2/stress/atom, Eq. 1) over the elements of "
+            "each 2 µm column below the first 1 µm cell, from the column's front down, whose "
+            "mean u_y reaches 0.97 v (the end of the rise), more than 3 µm above the impact "
+            "end, in the frames with the mean front between 15 µm and 0.8 L; the mean over "
+            "those frames; p = −(σxx+σyy)/2 over the same elements; momentum jump ρ00 U_s v "
+            "with U_s of R2 and ρ00 = the specimen's density_unloaded (run.json, else measured "
+            "on the first frame as the builder does) × ρ0; anchors from `dm2 anchors`"),),
+    summary_items=(("−σyy steady state (GPa)", "stress.stress_yy_steady", GPA, 3),
+                   ("p steady state (GPa)", "stress.pressure_steady", GPA, 3),
+                   ("ρ00 U_s v (GPa)", "stress.stress_momentum_jump", GPA, 3),
                    ("p jump (GPa)", "stress.pressure_jump", GPA, 3)),
     figures=(Figure("stress_history", figures.stress_history),),
 ))
@@ -204,30 +235,49 @@ def _du_fs_row(rid, v, paper, experiment):
     def project(groups):
         c = Cell(groups, v)
         return c.done(f"{c.q('freesurface.du_fs', 1, 3, 'm/s')} over "
-                      f"{c.q('freesurface.n_grains', 1, 3)} surface grains, at "
-                      f"t = {c.q('freesurface.t_median', NS, 3, 'ns')}")
+                      f"{c.q('freesurface.n_median', 1, 3)} surface grains, at "
+                      f"t = {c.q('freesurface.t_median', NS, 3, 'ns')}; sampling error per run "
+                      f"Δu_FS/√(2(n−1)) {c.q('freesurface.du_fs_se', 1, 2, 'm/s')} (bootstrap "
+                      f"over the grains {c.q('freesurface.du_fs_se_bootstrap', 1, 2, 'm/s')})")
 
     def extra(groups):
         c = Cell(groups, v)
         if not c.runs:
             return {}
-        return {v: f"over {c.q('freesurface.n_grains', 1, 3)} surface grains at "
-                   f"{c.q('freesurface.t_median', NS, 3, 'ns')}"}
+        return {v: f"over {c.q('freesurface.n_median', 1, 3)} surface grains at "
+                   f"{c.q('freesurface.t_median', NS, 3, 'ns')}; sampling error per run "
+                   f"{c.q('freesurface.du_fs_se', 1, 2, 'm/s')} (bootstrap "
+                   f"{c.q('freesurface.du_fs_se_bootstrap', 1, 2, 'm/s')}); one measurement "
+                   "with R7, R9"}
 
     return ReportRow(
         id=rid, figure=f"free-surface dispersion Δu_FS, {v} m/s", paper=paper,
         experiment=experiment, project=project, extra=extra,
         how="standard deviation (ddof 1) over the surface grains of each grain's mean "
             "u_FS = vy + v (its elements that start at the free surface), interpolated to "
-            "the first time the mean over the grains reaches v (half of the 2v rise)")
+            "the first time the mean over the grains reaches v (half of the 2v rise); its "
+            "sampling error Δu_FS/√(2(n−1)) over the n grains there (a normal population's, to "
+            "first order), a bootstrap over the grains (2000 resamples) beside it")
 
 
 def _r7_project(groups):
     parts = []
     for v in (89, 175, 250):
         c = Cell(groups, v)
-        parts.append(f"{v}: " + c.done(c.q("freesurface.du_p_over_up", 1, 2)))
+        parts.append(f"{v}: " + c.done(f"{c.q('freesurface.du_p_over_up', 1, 2)} (sampling "
+                                       f"error per run "
+                                       f"{c.q('freesurface.du_p_over_up_se', 1, 2)})"))
     return "; ".join(parts)
+
+
+def _r7_extra(groups):
+    out = {}
+    for v in (89, 175, 250):
+        c = Cell(groups, v)
+        if c.runs:
+            out[v] = (f"sampling error per run {c.q('freesurface.du_p_over_up_se', 1, 2)}: "
+                      "R5's Δu_FS restated")
+    return out
 
 
 def _r8_project(groups):
@@ -264,8 +314,9 @@ REGISTRY.register(AnalysisSpec(
         _du_fs_row("R6", 250, "44.6 m/s", "—"),
         ReportRow(id="R7", figure="Δu_p / u_p (Δu_p = Δu_FS / 2)",
                   paper="0.076 (89); 0.083 (175); 0.089 (250)",
-                  experiment="steel 12.4/139 = 0.089", project=_r7_project,
-                  how="Δu_p = Δu_FS / 2 at the median point, over u_p = v"),
+                  experiment="steel 12.4/139 = 0.089", project=_r7_project, extra=_r7_extra,
+                  how="Δu_p = Δu_FS / 2 at the median point, over u_p = v; its sampling error "
+                      "is Δu_FS's over 2v"),
         ReportRow(id="R8", figure="time of the largest dispersion after impact",
                   paper="40.8 ns (89), 33.5 ns (250)", experiment="—", project=_r8_project,
                   extra=_r8_extra,
@@ -273,6 +324,7 @@ REGISTRY.register(AnalysisSpec(
                       "(between the mean's crossings of 10 % and 90 % of 2v); depends on the "
                       "specimen length")),
     summary_items=(("Δu_FS (m/s)", "freesurface.du_fs", 1, 3),
+                   ("Δu_FS sampling error (m/s)", "freesurface.du_fs_se", 1, 2),
                    ("Δu_p/u_p", "freesurface.du_p_over_up", 1, 2),
                    ("t median (ns)", "freesurface.t_median", NS, 3),
                    ("t max dispersion (ns)", "freesurface.t_max_dispersion", NS, 3)),
@@ -296,8 +348,19 @@ def _reynolds_project(groups):
         c = Cell(groups, v)
         parts.append(f"{v}: " + c.done(f"{c.q('reynolds.re', 1, 2)} (ρ "
                                        f"{c.q('reynolds.rho', 1e-3, 3, 'g/cm³')}, η "
-                                       f"{c.q('reynolds.eta', 1, 3, 'Pa s')})"))
+                                       f"{c.q('reynolds.eta', 1, 3, 'Pa s')}; sampling error "
+                                       f"per run {c.q('reynolds.re_se', 1, 2)})"))
     return "; ".join(parts)
+
+
+def _reynolds_extra(groups):
+    out = {}
+    for v in (89, 250):
+        c = Cell(groups, v)
+        if c.runs:
+            out[v] = (f"sampling error per run {c.q('reynolds.re_se', 1, 2)}: R5/R6's Δu_FS "
+                      "restated")
+    return out
 
 
 REGISTRY.register(AnalysisSpec(
@@ -310,9 +373,10 @@ REGISTRY.register(AnalysisSpec(
     report_rows=(ReportRow(
         id="R9", figure="grain Reynolds number Re = ρ D Δu_p / η, D = 12 µm",
         paper="0.029 (89); 0.87 (250)", experiment="Mescheryakov's threshold ~1",
-        project=_reynolds_project,
+        project=_reynolds_project, extra=_reynolds_extra,
         how="ρ the jump-condition density, D = 12 µm, Δu_p of R5/R6, η = C_n of the run "
-            "(Grady's k/p² at the jump pressure)"),),
+            "(Grady's k/p² at the jump pressure); Re ∝ Δu_FS: its sampling error is Re × "
+            "Δu_FS's relative one"),),
     summary_items=(("Re", "reynolds.re", 1, 2),),
 ))
 
@@ -531,9 +595,11 @@ def _breaks_metrics(ctx):
     if ctx.breaks is None:
         return None
     ejecta = ctx.analysis("ejecta")
+    run = ctx.run
     return {"breaks": break_summary(ctx.breaks, ctx.metrics.get("front", {}),
                                     ejecta.results if ejecta is not None else None,
-                                    ctx.run.params, ctx.run.reference)}
+                                    run.params, run.reference,
+                                    frames=run.frames if run.has_frames else None)}
 
 
 def _breaks_project(groups):
@@ -541,7 +607,12 @@ def _breaks_project(groups):
     return c.done(f"{c.q('breaks.in_compression_interior', 1, 3)} interior breaks "
                   f"(grain boundary: {c.q('breaks.in_compression_grain_boundary', 1, 3)}; "
                   f"all breaks of the run: {c.q('breaks.total', 1, 3)}); cracks among the "
-                  f"interior ones {c.q('breaks.compression_cracks.n_cracks', 1, 3)}, "
+                  f"interior ones {c.q('breaks.compression_cracks.n_cracks', 1, 3)} "
+                  f"(breaks placed at random: "
+                  f"{c.q('breaks.compression_cracks.chance.random_mean', 1, 3)}; excess "
+                  f"{c.q('breaks.compression_cracks.chance.excess', 1, 3)}), at least L* = "
+                  f"{c.q('breaks.compression_cracks.floor_length', UM, 3, 'µm')} long "
+                  f"{c.q('breaks.compression_cracks.n_cracks_above_floor', 1, 3)}, "
                   f"isolated broken links "
                   f"{c.q('breaks.compression_cracks.n_isolated', 1, 3)}")
 
@@ -550,9 +621,14 @@ def _breaks_extra(groups):
     cr = crack_overview(groups).get(89)
     if not cr:
         return {}
+    c = Cell(groups, 89)
     return {89: f"{fmt_stats(cr['n_breaks'])} interior breaks in compression: "
                 f"{fmt_stats(cr['n_isolated'])} isolated, "
-                f"{fmt_stats(cr['n_small_clusters'])} small clusters"
+                f"{fmt_stats(cr['n_small_clusters'])} small clusters; cracks ≥ 3 µm "
+                f"{fmt_stats(cr['n_cracks'])} against "
+                f"{c.q('breaks.compression_cracks.chance.random_mean', 1, 3)} for breaks "
+                f"placed at random; L* = "
+                f"{c.q('breaks.compression_cracks.floor_length', UM, 3, 'µm')}"
                 + (f"; {cr['cause']}" if cr.get("cause") else "")}
 
 
@@ -570,8 +646,15 @@ REGISTRY.register(AnalysisSpec(
         how="breaks.dump links with gb = 0 that broke behind the front (the fit of the front) "
             "and more than 3 µm from the impact end, before the front reached the free "
             "surface; cracks: clusters of their midpoints (connected within 1.5 µm) at least "
-            "3 µm long"),),
-    summary_items=(("breaks (all)", "breaks.total", 1, 3),),
+            "3 µm long; the chance floor: the same number of breaks placed at random over the "
+            "interior link sites eligible at each break's time (same-grain pairs closer than "
+            "r_max in the nearest dump frame, behind the front, > 3 µm from the impact end), "
+            "20 draws with fixed seeds; L* = the first 0.1 µm step from 3 µm at which the "
+            "draws give fewer than one crack on average; the verdict counts the real cracks "
+            "at least L* long"),),
+    summary_items=(("breaks (all)", "breaks.total", 1, 3),
+                   ("interior cracks ≥ L* (R12)",
+                    "breaks.compression_cracks.n_cracks_above_floor", 1, 3)),
 ))
 
 

@@ -11,6 +11,8 @@
                                                      one analysis, its summary and figures
     dm2 movie RUN [--out FILE] [--every N] [--fps F] the velocity field over time (mp4, GIF)
     dm2 calibrate ...                                the Hugoniot calibration (issue 5)
+    dm2 anchors [--density F]                        porous copper's Hugoniot, the lattice's
+                                                     sound speeds (anchors of R1, R2)
 
 Every command that analyses first checks the run folders (dm2tools.rundir.check_run:
 complete.json, run.json's keys, the dump's frames against run.json, the other outputs) and
@@ -234,6 +236,12 @@ def cmd_compare(args):
     return compare_main(args)
 
 
+def cmd_anchors(args):
+    from .anchors import main as anchors_main
+
+    return anchors_main(args)
+
+
 def build_parser():
     ap = argparse.ArgumentParser(
         prog="dm2", description="Analysis of DM2 shock-impact runs (Yano & Horie, PRB 59, "
@@ -388,6 +396,26 @@ def build_parser():
 
     from .movie import add_parser as add_movie_parser
     add_movie_parser(sub, partial)
+
+    from .anchors import GAMMA0, VELOCITIES
+    p = sub.add_parser("anchors", help="independent anchors of R1 and R2: porous copper's "
+                                       "Hugoniot, the lattice's sound speeds",
+                       description="Numbers that do not come from the runs (doc/model.md §8, "
+                                   "'Independent anchors'): porous copper's Hugoniot at the "
+                                   "density fraction rho00/rho0 (full compaction, "
+                                   "Mie-Grueneisen), the solid's jump conditions, and the "
+                                   "sound speeds of the calibrated hexagonal lattice, from "
+                                   "inputs/copper.in.")
+    p.add_argument("--density", type=float, default=None, metavar="FRACTION",
+                   help="the specimen's density rho00/rho0 (default the paper's 0.95; e.g. a "
+                        "specimen summary's density_unloaded)")
+    p.add_argument("--gamma0", type=float, default=GAMMA0,
+                   help=f"copper's Grueneisen Gamma0 (default {GAMMA0:g}, Steinberg's table)")
+    p.add_argument("--velocities", type=float, nargs="+", default=list(VELOCITIES),
+                   help="particle velocities u_p, m/s (default "
+                        + " ".join(f"{v:g}" for v in VELOCITIES) + ")")
+    p.add_argument("--json", action="store_true", help="print them as JSON")
+    p.set_defaults(func=cmd_anchors)
 
     sub.add_parser("calibrate", help="Hugoniot calibration of alpha (dm2tools.calibrate; "
                                      "`dm2 calibrate --help`)", add_help=False)

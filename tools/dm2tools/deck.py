@@ -59,7 +59,7 @@ BUILD_POLYCRYSTAL = {
     "gb_alpha": "-1", "gb_rmax": "-1", "gap": "0.2e-6", "rate": "1.0e6", "v_unload": "30.0",
     "t_hold": "20e-9", "t_relax": "250e-9", "tau_drag": "5.0e-9", "tau_p": "5.0e-9",
     "dt": "1.0e-11", "thermo_n": "2000", "p_face": "5.0e6", "rs_anneal": "1.00003e-6",
-    "t_settle": "10e-9"}
+    "relink": "1.0099e-6", "t_polish": "100e-9", "t_settle": "10e-9"}
 
 BUILD_POLYCRYSTAL_3D = {
     "seed": "12345", "width": "18e-6", "depth": "-1", "length": "30e-6", "dgrain": "6e-6",

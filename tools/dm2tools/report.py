@@ -218,6 +218,117 @@ def _row_extras(groups):
     return extras
 
 
+def r12_floor_lines(cracks):
+    """The report's lines of R12's chance floor (model.md §8): per velocity the real cracks
+    against the same number of breaks placed at random, L* and the cracks at least L* long."""
+    from .analysis.cracks import CHANCE_DRAWS, FLOOR_STEP
+    L = ["", "The chance floor: broken links scattered at random also touch by chance. Each run's "
+             "interior breaks in compression are placed again at random, each among the "
+             "interior link sites eligible at its time (the midpoints of the pairs of elements "
+             "of one grain closer than r_max in the dump frame nearest the break, behind the "
+             "front at the break's time, more than 3 µm from the impact end; breaks of one "
+             f"frame on distinct sites), {CHANCE_DRAWS} times with fixed seeds, and clustered "
+             f"alike. L* is the first length on a {FLOOR_STEP * UM:g} µm grid from 3 µm at "
+             "which the random draws give on average fewer than one crack at least L* long; "
+             "the verdict (R12) counts the real cracks at least L* long. The uniform draw is "
+             "the hypothesis of no correlation between breaks: where the real breaks crowd "
+             "together, chance clusters them more than this floor says, so the count above it "
+             "errs towards finding cracks.", "",
+         "| v (m/s) | runs | cracks ≥ 3 µm | at random (mean over the draws) | spread of the "
+         "draws (std) | excess at 3 µm (real − random) | L* (µm) | random cracks ≥ L* | "
+         "real cracks ≥ L* |", "|---|---|---|---|---|---|---|---|---|"]
+    for v, cr in cracks.items():
+        if not cr:
+            L.append(f"| {v} | 0 | no break statistics | | | | | | |")
+            continue
+        L.append(f"| {v} | {cr['n_runs']} | {fmt_stats(cr['n_cracks'])} | "
+                 f"{fmt_stats(cr.get('random_mean'))} | {fmt_stats(cr.get('random_std'))} | "
+                 f"{fmt_stats(cr.get('excess'))} | {fmt_stats(cr.get('floor_length'), UM, 3)} | "
+                 f"{fmt_stats(cr.get('random_mean_at_floor'))} | "
+                 f"{fmt_stats(cr.get('n_cracks_above_floor'))} |")
+    return L
+
+
+def dispersion_lines(groups):
+    """The report's lines of R5-R9 as one measurement: per velocity Δu_FS, its sampling error
+    per run and what R7 and R9 make of it."""
+    L = ["", "## R5–R9: one measurement, and its sampling error", "",
+         "R5 and R6 are Δu_FS, the standard deviation over the n surface grains of a run at the "
+         "median point; R7 is Δu_FS/(2v); R9's Re is proportional to Δu_FS/2; R8 is the time of "
+         "the largest Δu_FS. **R5, R6, R7 and R9 are one measurement restated, not independent "
+         "agreements.** Its sampling error per run is Δu_FS/√(2(n−1)), the first-order "
+         "standard error of a standard deviation of n values of a normal population, carried "
+         "to R7 (÷ 2v) and R9 (Re × the relative error); a bootstrap over the grains (2000 "
+         "resamples) is beside it as a check, lower for a few grains (a resample of n values "
+         "repeats some). Mean ± standard deviation over the seeds.", "",
+         "| v (m/s) | runs | grains n | Δu_FS (m/s) | sampling error per run (m/s) | relative | "
+         "bootstrap (m/s) | Δu_p/u_p (R7) | its error | Re (R9) | its error |",
+         "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for v, ms in groups.items():
+        def q(path, scale=1.0, digits=3):
+            return fmt_stats(stats(get(m, path) for m in ms), scale, digits)
+        L.append(f"| {v} | {len(ms)} | {q('freesurface.n_median')} | {q('freesurface.du_fs')} | "
+                 f"{q('freesurface.du_fs_se', 1, 2)} | {q('freesurface.du_fs_rse', 1, 2)} | "
+                 f"{q('freesurface.du_fs_se_bootstrap', 1, 2)} | "
+                 f"{q('freesurface.du_p_over_up', 1, 2)} | "
+                 f"{q('freesurface.du_p_over_up_se', 1, 2)} | {q('reynolds.re', 1, 2)} | "
+                 f"{q('reynolds.re_se', 1, 2)} |")
+    return L
+
+
+def anchor_numbers(groups):
+    """:func:`dm2tools.anchors.anchors` at the runs' measured unloaded density (the mean over
+    every run of ``stress.density_unloaded``; the paper's 95 % without one) and at the paper's
+    velocities and the runs'."""
+    from .anchors import VELOCITIES, anchors
+    dens = stats(get(m, "stress.density_unloaded") for ms in groups.values() for m in ms)
+    velocities = sorted(set(VELOCITIES) | {float(v) for v in groups})
+    a = anchors(dens["mean"] if dens else None, tuple(velocities))
+    if dens:
+        a["density_fraction_source"] = ("the runs' measured unloaded density, "
+                                        f"stress.density_unloaded, mean over {dens['n']} "
+                                        f"run{'s' if dens['n'] > 1 else ''}")
+    return a
+
+
+def anchor_lines(a, groups):
+    """The report's section 'Independent anchors' of :func:`anchor_numbers` ``a``, with the
+    runs' measured U_s (R2) and steady −σyy (R1) beside them."""
+    lat = a["lattice"]
+    frac = a["density_fraction"]
+    L = ["", "## Independent anchors", "",
+         f"Numbers that do not come from the runs (`dm2 anchors --density {frac:.4g}`; "
+         "lammps-pkg-dm2/doc/model.md §8, 'Independent anchors'), against which R1 and R2's "
+         "U_s are read. Porous copper's Hugoniot at the specimen's density ρ00 = "
+         f"{frac:.4g} ρ0 ({a['density_fraction_source']}), with full compaction onto copper's "
+         f"Hugoniot U_s = {a['c0']:g} + {a['s']:g} u_p and a Mie–Grüneisen offset with "
+         f"ρΓ = ρ0Γ0, Γ0 = {a['gamma0']:g} ({a['gamma0_source']}); beside it the solid's jump "
+         "conditions ρ0 (c0 + s u_p) u_p, and ρ00 (c0 + s u_p) u_p (the voids changing "
+         "nothing but the density). The runs' numbers: mean ± standard deviation over the "
+         "seeds.", "",
+         "| u_p (m/s) | porous U_s (m/s) | porous P (GPa) | solid U_s (m/s) | solid P (GPa) | "
+         "ρ00 (c0 + s u_p) u_p (GPa) | runs: U_s (R2's fit + v, m/s) | runs: −σyy steady "
+         "(GPa) | runs: ρ00 U_s v (GPa) |", "|---|---|---|---|---|---|---|---|---|"]
+    for key, r in a["by_velocity"].items():
+        ms = groups.get(int(round(r["up"])), [])
+
+        def q(path, scale=1.0, digits=4):
+            return fmt_stats(stats(get(m, path) for m in ms), scale, digits)
+        L.append(f"| {key} | {r['porous_us']:.4g} | {r['porous_pressure'] * GPA:.3g} | "
+                 f"{r['solid_us']:.4g} | {r['solid_pressure'] * GPA:.3g} | "
+                 f"{r['solid_speed_porous_density_pressure'] * GPA:.3g} | "
+                 f"{q('front.shock_speed')} | {q('stress.stress_yy_steady', GPA, 3)} | "
+                 f"{q('stress.stress_momentum_jump', GPA, 3)} |")
+    L += ["", "The calibrated lattice (inputs/copper.in): a 2D hexagonal lattice of "
+              "nearest-neighbour central springs k = U''(r0) = α m n / r0² (Eq. 5) is "
+              "elastically isotropic with λ = μ = (√3/4) k, so the grains' orientation does "
+              "not change its sound speeds: c_L = d √(9k/(8M)) = "
+              f"{lat['c_l']:.4g} m/s, c_B = √(2/3) c_L = {lat['c_b']:.4g} m/s, c_S = c_L/√3 = "
+              f"{lat['c_s']:.4g} m/s (k = {lat['k']:.4g} N/m per metre, M = "
+              f"{lat['mass']:.4g} kg per metre)."]
+    return L
+
+
 def build_report(runs, out_dir, figures=None, command=None, detector=True):
     """Write the validation report of the metrics dicts ``runs`` into ``out_dir``:
     ``report.md``, ``metrics.json``, ``figures/summary.png`` (the checks across the seeds),
@@ -442,6 +553,11 @@ def build_report(runs, out_dir, figures=None, command=None, detector=True):
                  f"{o['kinds']['tension']} / {o['kinds']['shear']} | "
                  f"{_cell(cr['cause'] or '—')} |")
 
+    L += r12_floor_lines(cracks)
+    L += dispersion_lines(groups)
+    anchor_data = anchor_numbers(groups)
+    L += anchor_lines(anchor_data, groups)
+
     # details and full definitions
     details = table_rows(groups)
     L += ["", "## Details per result and the definitions in full", "",
@@ -498,6 +614,7 @@ def build_report(runs, out_dir, figures=None, command=None, detector=True):
                                 for v, (m, why) in reps.items()},
         "largest_vortices": {str(v): r for v, r in big.items()},
         "cracks": {str(v): c for v, c in cracks.items()},
+        "anchors": anchor_data,
         "relaxation_reason": reason10,
         "detector_check": checks,
         "details": [{k: r[k] for k in ("id", "figure", "paper", "experiment", "project", "how")}

@@ -92,8 +92,8 @@ def _pm30(row, v, label, metric, paper, **kw):
 
 #: The verdict bands: row id -> the checks of that row (the one table of them).
 BANDS = {
-    "R1": (Check("R1", 250, "p behind the front", "stress.pressure", 7e9, 9e9, 8.0e9, GPA,
-                 "GPa", source="the paper's 8.0 GPa ± 1 GPa (project's choice)"),),
+    "R1": (Check("R1", 250, "−σyy of the steady state", "stress.stress_yy_steady", 7e9, 9e9,
+                 8.0e9, GPA, "GPa", source="the paper's 8.0 GPa ± 1 GPa (project's choice)"),),
     "R2": (Check("R2", 89, "mean front at 14 ns", "front.at_time.mean", 35e-6, 45e-6, None, UM,
                  "µm", source="the paper's range, 35–45 µm from the impact end"),
            Check("R2", 89, "front leaves the wall at", "front.t0_start", -0.5e-9, 0.5e-9, 0.0,
@@ -132,9 +132,11 @@ BANDS = {
                   band_text="> 0", source="the paper: ejection at 250 m/s"),
             Check("R11", 89, "ejected elements", "ejecta.n_ejecta_final", 0, 0, 0,
                   band_text="0", source="the paper: no ejection at 89 m/s")),
-    "R12": (Check("R12", 89, "interior cracks in compression",
-                  "breaks.compression_cracks.n_cracks", 0, 0, 0, band_text="0",
-                  source="the paper: no fracture inside grains in compression"),),
+    "R12": (Check("R12", 89, "interior cracks above the chance floor",
+                  "breaks.compression_cracks.n_cracks_above_floor", 0, 0, 0, band_text="0",
+                  source="the paper: no fracture inside grains in compression; counted at "
+                         "least L* long, L* where breaks placed at random give fewer than "
+                         "one crack on average"),),
 }
 
 #: what the paper and the experiments report, per (row, velocity)
@@ -162,9 +164,11 @@ EXPERIMENT = {
 #: the quantity and its definition, in this project's words (concise; the full definitions
 #: are in the report's section "Definitions in full")
 DEFINITIONS = {
-    "R1": "mean of p = −(σxx+σyy)/2 (Eq. 1) over the elements from 3 µm "
-          "above the impact end to 4 µm behind the front of their column, over the frames with "
-          "the front between 15 µm in and the free surface",
+    "R1": "mean longitudinal stress −σyy (Eq. 1) of the steady state: per 2 µm column the "
+          "elements below the first cell (from the front down) whose mean u_y reaches 0.97 v, "
+          "more than 3 µm above the impact end, in the frames with the mean front between "
+          "15 µm and 0.8 L; p = −(σxx+σyy)/2 of the same elements and the momentum jump "
+          "ρ00 U_s v (ρ00 the specimen's unloaded density, U_s measured) beside it",
     "R2": "per 2 µm column the first crossing of u_y = v/2 scanning down "
           "from the undisturbed top (u_y = vy + v); mean over the columns, height above the "
           "impact end",
@@ -173,14 +177,17 @@ DEFINITIONS = {
           "the largest at the 14 ns frame",
     "R4": "as R3, all frames: median diameter at 250 m/s; size ratio = median d "
           "at 89 m/s over median d at 250 m/s, per seed",
-    "R5": "Δu_FS = standard deviation over the free-surface grains of each grain's mean "
-          "free-surface u_y, when the mean first reaches v (half of the 2v rise)",
-    "R6": "Δu_FS, as R5",
-    "R7": "Δu_p/u_p with Δu_p = Δu_FS/2 (R5) and u_p = v",
+    "R5": "Δu_FS = standard deviation over the n free-surface grains of each grain's mean "
+          "free-surface u_y, when the mean first reaches v (half of the 2v rise); its "
+          "sampling error per run Δu_FS/√(2(n−1)); R5, R6, R7 and R9 restate this one "
+          "measurement",
+    "R6": "Δu_FS, as R5 (the same measurement)",
+    "R7": "Δu_p/u_p with Δu_p = Δu_FS/2 (R5) and u_p = v: R5's measurement restated",
     "R8": "time after impact of the largest Δu_FS during the rise (10–90 % of 2v); depends on "
           "the specimen length",
     "R9": "Re = ρ D Δu_p/η: ρ of the jump conditions, D = 12 µm, Δu_p "
-          "of R5/R6, η = the run's C_n (Grady's model at the jump pressure)",
+          "of R5/R6 (their measurement restated), η = the run's C_n (Grady's model at the jump "
+          "pressure)",
     "R10": "τ = l/U_s, l = the distance behind the front where the fraction of "
            "grains whose u_y histogram is not normal (D'Agostino–Pearson p < 0.05) falls "
            "through 0.2 (6 µm bins, all frames)",
@@ -189,11 +196,13 @@ DEFINITIONS = {
            "detached after the front reached the surface",
     "R12": "cracks = clusters of interior (gb = 0) broken-link midpoints, two breaks connected "
            "within 1.5 µm, a crack ≥ 3 µm long; breaks behind the front, > 3 µm from the "
-           "impact end, before the front reaches the free surface",
+           "impact end, before the front reaches the free surface; counted at least L* long, "
+           "L* the length where the same number of breaks placed at random over the eligible "
+           "interior link sites (20 draws) gives fewer than one crack on average",
 }
 
 ROW_TITLES = {
-    "R1": "steady shock pressure", "R2": "wave front at 14 ns", "R3": "vortices",
+    "R1": "steady shock stress", "R2": "wave front at 14 ns", "R3": "vortices",
     "R4": "vortices", "R5": "free-surface dispersion", "R6": "free-surface dispersion",
     "R7": "Δu_p/u_p", "R8": "time of the largest dispersion", "R9": "grain Reynolds number",
     "R10": "velocity distributions, relaxation", "R11": "ejection from the free surface",

@@ -250,12 +250,12 @@ class Ejecta(Dm2Analysis):
         return out
 
 
-def break_summary(breaks, front, ejecta_results, params, reference):
+def break_summary(breaks, front, ejecta_results, params, reference, frames=None):
     """The broken links of a run for metrics.json (R11-R12): counts by kind and place, and,
     with the front's metrics (``front``: its summary, or {}), the breaks in compression and
     the cracks among the interior ones (:func:`dm2tools.analysis.cracks.crack_summary`), with
     the orientation of the links from ``ejecta_results`` (``break_cos_y``) when the ejecta
-    analysis was run."""
+    analysis was run, and with the dump's ``frames`` (a FrameStore) their chance floor."""
     gb = breaks["gb"] == 1
     b = {"total": int(len(gb)), "grain_boundary": int(gb.sum()),
          "interior": int((~gb).sum()), "tension": int((breaks["kind"] == 1).sum()),
@@ -270,6 +270,7 @@ def break_summary(breaks, front, ejecta_results, params, reference):
         cos = getattr(ejecta_results, "break_cos_y", None)
         if cos is not None and len(cos) != len(gb):
             cos = None
+        floor = (frames, params, reference, f) if frames is not None else None
         b["compression_cracks"] = crack_summary(breaks, comp & ~gb, cos, reference.width,
-                                                reference.x0)
+                                                reference.x0, floor=floor)
     return b

@@ -20,7 +20,12 @@ Definitions used (lammps-pkg-dm2/doc/model.md §8, R5-R8):
   interpolated linearly between samples; du_FS there, from the grains' velocities interpolated
   to that time; du_p = du_FS / 2 and du_p / u_p with u_p = v;
 * time of the largest dispersion: the maximum of du_FS(t) during the rise (between the first
-  crossings of 10 % and 90 % of 2v; to the end of the run if 90 % is never reached).
+  crossings of 10 % and 90 % of 2v; to the end of the run if 90 % is never reached);
+* the sampling error of du_FS, a standard deviation s over the n grains with a velocity at the
+  median point: s / sqrt(2 (n - 1)), the first-order standard error of a sample standard
+  deviation of a normal population (:func:`std_standard_error`), carried to du_p / u_p and to
+  R9's Re; beside it a bootstrap over the grains (:func:`bootstrap_std_error`, 2000 resamples,
+  a fixed seed), a check. R5, R6, R7 and R9 all restate this one measurement (model.md §8).
 """
 
 import math
@@ -44,6 +49,31 @@ def first_crossing(t, y, level):
     if k == 0:
         return float(t[0])
     return float(t[k - 1] + (level - y[k - 1]) / (y[k] - y[k - 1]) * (t[k] - t[k - 1]))
+
+
+#: the bootstrap of du_FS's sampling error: resamples and seed (fixed: the metrics reproduce)
+BOOTSTRAP_RESAMPLES = 2000
+BOOTSTRAP_SEED = 20260101
+
+
+def std_standard_error(s, n):
+    """Standard error of a sample standard deviation ``s`` (ddof 1) of ``n`` values of a normal
+    population, to first order: s / sqrt(2 (n - 1)) (NaN for n < 2)."""
+    return s / math.sqrt(2.0 * (n - 1)) if n >= 2 and np.isfinite(s) else np.nan
+
+
+def bootstrap_std_error(values, resamples=BOOTSTRAP_RESAMPLES, seed=BOOTSTRAP_SEED):
+    """Bootstrap standard error of the standard deviation (ddof 1) of ``values`` (NaN left
+    out): the standard deviation of the resamples' standard deviations (resampled with
+    replacement, ``resamples`` times, numpy's default generator with ``seed``). NaN for fewer
+    than 2 values."""
+    x = np.asarray(values, dtype=np.float64)
+    x = x[np.isfinite(x)]
+    if len(x) < 2:
+        return np.nan
+    rng = np.random.default_rng(seed)
+    draws = x[rng.integers(0, len(x), size=(resamples, len(x)))]
+    return float(np.std(np.std(draws, axis=1, ddof=1), ddof=1))
 
 
 def interpolate_rows(t, values, at):
@@ -80,12 +110,28 @@ class SurfaceDispersion:
     def ratio(self):
         return self.du_p / self.v
 
+    @property
+    def n_median(self):
+        """The grains with a velocity at the median point (those du_FS is taken over)."""
+        return int(np.isfinite(self.deviations).sum())
+
+    @property
+    def du_fs_se(self):
+        """Sampling error of du_FS over its n grains: du_FS / sqrt(2 (n - 1))."""
+        return std_standard_error(self.du_fs, self.n_median)
+
     def summary(self):
+        se = self.du_fs_se
         return {"source": self.source, "n_grains": int(len(self.grains)),
                 "level": self.level, "t_median": self.t_median, "du_fs": self.du_fs,
                 "du_p": self.du_p, "du_p_over_up": self.ratio, "t_max_dispersion": self.t_max,
                 "du_fs_max": self.du_fs_max,
-                "u_fs_final": float(np.nanmean(self.mean[-max(1, len(self.mean) // 10):]))}
+                "u_fs_final": float(np.nanmean(self.mean[-max(1, len(self.mean) // 10):])),
+                # the sampling error of du_FS (model.md §8, R5-R9)
+                "n_median": self.n_median, "du_fs_se": se,
+                "du_fs_rse": se / self.du_fs if self.du_fs else np.nan,
+                "du_fs_se_bootstrap": bootstrap_std_error(self.deviations),
+                "du_p_over_up_se": 0.5 * se / self.v}
 
 
 def surface_dispersion(time, u, v, grains=None, level=None, source="", grain_x=None):
@@ -201,6 +247,9 @@ def reynolds_summary(dispersion, params, reference):
            "grain_diameter_source": ("run.json" if p.grain_diameter
                                      else "the paper's 12 um (run.json has none)"),
            "re": grain_reynolds(rho, dg, dispersion.du_p, eta)}
+    # Re is proportional to du_p: its sampling error is du_FS's relative one
+    out["re_se"] = (out["re"] * dispersion.du_fs_se / dispersion.du_fs
+                    if dispersion.du_fs else np.nan)
     ref = reference
     if ref.specimen.any():
         n_per_grain = np.bincount(np.unique(ref.mol[ref.specimen], return_inverse=True)[1])
