@@ -180,9 +180,9 @@ def test_compacted_grains_keep_their_lattice(small):
 #: the grains at their own lattice spacing (geometry of the data file, dm2tools.specimen): the
 #: same-grain pairs within 1.01 d at a mean r/d of at most 1.0002 (a residual strain of 2e-4,
 #: ~0.03 GPa of copper's lattice modulus 1.4e11 Pa: the size the residual-stress bound allows)
-#: and fewer than 1 % of them beyond 1.005 d (half-way to rmax). Measured: the small specimen
-#: 1.00010 / 0.5 %, the default one of seed 12345 1.00012 / 0.5 %; with the first version's
-#: anneal (anneal all, every link yielding) 1.0024 / 20 %
+#: and fewer than 1 % of them beyond 1.005 d (half-way to rmax). Measured (dm2 specimen): the
+#: small specimen 1.00008 / 0.26 %, the default one of seed 12345 1.00012 / 0.51 %; with the
+#: first version's anneal (anneal all, every link yielding) 1.00284 / 24 % and 1.00242 / 19.6 %
 PRESTRETCH_MEAN_MAX, PRESTRETCH_BEYOND_MAX = 1.0002, 0.01
 
 
