@@ -127,3 +127,177 @@ def test_chosen_grains(relaxing_run):
     with pytest.raises(ValueError, match="grain 999"):
         GrainVelocityDistributions(run.universe, run.params, run.reference,
                                    grains=[chosen[0], chosen[1], 999]).run()
+
+
+# ---------------------------------------------------------------------------------------------
+# the grain's own flow removed before the test (lammps-pkg-dm2/doc/model.md §8, R10)
+
+WIDTH = 96e-6
+
+
+def grain_patch(n=N, angle=0.5, aspect=1.5):
+    """The n elements of a hexagonal packing nearest its centre in the metric of an ellipse
+    (axes ratio ``aspect``, turned by ``angle``): an oblique grain, whose positions are
+    correlated in x and y (so the fit's cross terms matter). Offsets from the patch's centre."""
+    lat = hex_lattice(24, 14)
+    d = lat - lat.mean(axis=0)
+    c, s = np.cos(angle), np.sin(angle)
+    a, b = c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]
+    return d[np.argsort((a / aspect) ** 2 + b * b)[:n]]
+
+
+def grains(kind, count, rng):
+    """``count`` grains of N elements, alternately across the periodic edge x = 0 and inside:
+    positions (count N, 2) wrapped into [0, WIDTH), velocities (count N, 2), grain index, and
+    the positions unwrapped (count, N, 2), relative to each grain's centre.
+
+    gradient: u = (10, 89) m/s + G (x - x_c) with G = [[1.5, -2], [2.5, -1]] 1e6 1/s (24 m/s
+    across a grain: strain and rotation) + 1 m/s of Gaussian noise; maxwell: Gaussian, 3 m/s;
+    two-peak: each element (at random, spatially mixed) at 89 - 6 or 89 + 6 m/s, + 3 m/s
+    Gaussian."""
+    patch = grain_patch()
+    G = np.array([[1.5e6, -2.0e6], [2.5e6, -1.0e6]])
+    pos, vel = [], []
+    for g in range(count):
+        centre = np.array([0.0 if g % 2 == 0 else 40e-6, 30e-6 + 13e-6 * (g % 5)])
+        p = patch + centre
+        p[:, 0] = np.mod(p[:, 0], WIDTH)
+        u = np.column_stack([rng.normal(0, 3, N), rng.normal(89, 3, N)])
+        if kind == "gradient":
+            u = np.array([10.0, 89.0]) + patch @ G.T + rng.normal(0, 1.0, (N, 2))
+        elif kind == "two-peak":
+            u[:, 1] = np.where(rng.random(N) < 0.5, 83.0, 95.0) + rng.normal(0, 3, N)
+        pos.append(p)
+        vel.append(u)
+    return (np.concatenate(pos), np.concatenate(vel), np.repeat(np.arange(count), N),
+            np.broadcast_to(patch, (count, N, 2)))
+
+
+def known_normal_rate(kind, count, rng):
+    """The fraction of ``count`` fresh grains of ``kind`` whose u_y less its least-squares
+    affine field passes the normality test at 5 %, by an independent implementation: numpy's
+    lstsq on the unwrapped positions and scipy.stats.normaltest."""
+    _, vel, _, rel = grains(kind, count, rng)
+    u = vel[:, 1].reshape(count, N)
+    a = np.concatenate([np.ones((count, N, 1)), rel], axis=2)
+    res = np.array([u[g] - a[g] @ np.linalg.lstsq(a[g], u[g], rcond=None)[0]
+                    for g in range(count)])
+    return np.mean(stats.normaltest(res, axis=1).pvalue >= 0.05)
+
+
+def test_affine_residual_removes_a_linear_field_exactly():
+    """Oblique grains, half of them across the periodic edge, whose velocity is exactly
+    u0 + G (x - x_c) with a different G per grain (both rows, strain and rotation): the
+    residual is zero to round-off (1e-9 m/s of ~100 m/s) and G comes back to 1e-9. Slips it
+    catches (each tried): the x positions not unwrapped across the edge, the mean removed but
+    not the gradient, the x column of G left out, a sign of the 2x2 solve's cross term."""
+    from dm2tools.analysis.distributions import grain_affine_residual
+
+    rng = np.random.default_rng(6)
+    patch = grain_patch()
+    count = 20
+    Gs = rng.normal(0, 2e6, (count, 2, 2))
+    pos, vel = [], []
+    for g in range(count):
+        p = patch + [0.0 if g % 2 == 0 else 40e-6, 30e-6]
+        p[:, 0] = np.mod(p[:, 0], WIDTH)
+        pos.append(p)
+        vel.append(rng.normal(0, 50, 2) + [0, 89] + patch @ Gs[g].T)
+    group = np.repeat(np.arange(count), N)
+    res, G = grain_affine_residual(group, np.concatenate(pos), np.concatenate(vel), count,
+                                   WIDTH)
+    assert np.max(np.abs(res)) < 1e-9
+    np.testing.assert_allclose(G, Gs, rtol=1e-9, atol=1e-9 * 2e6)
+
+
+def test_classification_rates_after_the_affine_removal():
+    """400 synthetic grains of 113 elements of each kind (see ``grains``) classified by the
+    criterion of R10 (the test of u_y less the grain's affine field): a pure linear gradient
+    plus small Gaussian noise and a Maxwellian are normal (Maxwellian) at the test's acceptance
+    rate 1 - size (~0.95), a two-peaked distribution is non-normal at the test's power (~0.997);
+    the former criterion (the raw u_y) calls the gradient's grains non-normal.
+
+    Known rates: measured on 5000 fresh grains of each kind by an independent implementation
+    (known_normal_rate: lstsq on the unwrapped positions, scipy.stats.normaltest). Tolerance:
+    both counts are binomial; the module's rate over 400 grains must lie within 3 standard
+    deviations of their difference, 3 sqrt(p (1 - p) (1/400 + 1/5000)), plus half a grain
+    (+- 0.037 for the acceptance rates; at most 5 of the 400 two-peaked grains accepted).
+
+    Slips it catches (each tried): only the mean removed (the former test: the gradient's
+    grains all non-normal), the x column of the gradient left out, no unwrapping across the
+    periodic edge (the half of the grains there non-normal), a sign of the 2x2 solve's cross
+    term (the oblique grains' gradient half removed)."""
+    from dm2tools.analysis.distributions import grain_affine_residual
+
+    rng = np.random.default_rng(3)
+    count, fresh = 400, 5000
+    for kind in ("gradient", "maxwell", "two-peak"):
+        want = known_normal_rate(kind, fresh, rng)
+        pos, vel, group, _ = grains(kind, count, rng)
+        res, _ = grain_affine_residual(group, pos, vel, count, WIDTH)
+        n, _, _, g1, g2 = grain_moments(group, res[:, 1], count)
+        got = np.mean(normality_k2(n, g1, g2)[1] >= 0.05)
+        tol = 3 * np.sqrt(want * (1 - want) * (1 / count + 1 / fresh)) + 0.5 / count
+        assert got == pytest.approx(want, abs=tol), (kind, want)
+        assert (want > 0.9) if kind != "two-peak" else (want < 0.01)      # as designed
+        if kind == "gradient":             # the raw u_y: the flat histogram of the gradient
+            n, _, _, g1, g2 = grain_moments(group, vel[:, 1], count)
+            assert np.mean(normality_k2(n, g1, g2)[1] >= 0.05) < 0.05
+
+
+@pytest.fixture(scope="module")
+def flowing_run(tmp_path_factory):
+    """relaxing_run with each grain's own flow on top: every grain behind the front moves with
+    its own random velocity gradient (strain and rotation, 3e6 1/s: ~30 m/s across a grain)
+    about its centroid; within 20 um behind the front its scatter is skewed, farther it is
+    Gaussian (4 m/s)."""
+    path = tmp_path_factory.mktemp("flow")
+    rng = np.random.default_rng(7)
+    pos = hex_lattice(60, 36, y0=0.5e-6)
+    width = 60e-6
+    mol = voronoi_grains(pos, 40, width, rng)
+    grains_ = np.unique(mol)
+    gi = np.searchsorted(grains_, mol)
+    first = np.unique(gi, return_index=True)[1]
+    dx = np.mod(pos[:, 0] - pos[first[gi], 0] + width / 2, width) - width / 2
+    rel = np.column_stack([dx, pos[:, 1]])
+    for c in range(2):
+        rel[:, c] -= (np.bincount(gi, rel[:, c]) / np.bincount(gi))[gi]
+    G = rng.normal(0, 3e6, (len(grains_), 2, 2))
+    flow = np.einsum("nij,nj->ni", G[gi], rel)
+    v, l_true = 89.0, 20e-6
+    cy = np.array([pos[mol == g, 1].mean() for g in grains_])
+    frames = []
+    for k in range(6):
+        front = 48e-6 + 2e-6 * k
+        skew = ((front - cy) < l_true)[gi]
+        u = np.where(skew, v + 4.0 * (rng.exponential(1.0, len(pos)) - 1.0),
+                     rng.normal(v, 4.0, len(pos))) + flow[:, 1]
+        ux = rng.normal(0, 4.0, len(pos)) + flow[:, 0]
+        behind = pos[:, 1] < front
+        u, ux = np.where(behind, u, 0.0), np.where(behind, ux, 0.0)
+        frames.append((k * 50, {"x": pos[:, 0], "y": pos[:, 1], "vx": ux, "vy": u - v,
+                                "mol": mol}))
+    write_dump(path / "dump.lammpstrj.gz", frames, (0, width, 0, pos[:, 1].max() + 1e-9))
+    write_run_json(path / "run.json", v=v, dt=1e-11, dump_every=50, y_wall=-1e-6, width=width,
+                   **MATERIAL_KEYS)
+    return path, l_true
+
+
+def test_relaxation_length_with_the_grains_own_flow(flowing_run):
+    """With every grain in its own velocity gradient, the relaxation length still comes out
+    within one 6 um bin of the true 20 um (as test_relaxation_length_of_a_synthetic_specimen
+    without the flow), while the former criterion finds none (the gradients' flat histograms
+    fail the test however far behind). Slips it catches (each tried): the mean removed but not
+    the gradient (no l), the x column of the gradient left out, the analysis testing the
+    residual of vx instead of that of u_y (l at the front)."""
+    path, l_true = flowing_run
+    run = RunDir(path)
+    gd = GrainVelocityDistributions(run.universe, run.params, run.reference, time=1e-9).run()
+    r = gd.results
+    assert r.relaxation_length == pytest.approx(l_true, abs=6e-6)
+    assert np.isnan(r.relaxation_length_raw)
+    s = gd.summary(shock_speed=4000.0)
+    assert s["relaxation_time_raw"] != s["relaxation_time_raw"]          # NaN
+    assert s["grains"]["C"]["maxwellian"] and not s["grains"]["C"]["p_normal_raw"] >= 0.05
+    assert len(r.residual_samples["C"]) == s["grains"]["C"]["n"]

@@ -226,3 +226,179 @@ def test_the_wait_for_the_vortex_fits_reports_progress(vortex_run):
     va.run()
     assert lines == [f"the vortex search: {k} of 10 frames" for k in range(1, 11)]
     assert list(va.results.count) == [0, 0, 1, 1, 2, 2, 1, 0, 0, 0]
+
+
+# ---------------------------------------------------------------------------------------------
+# R3: the rim speed, relative to the local mean motion and in the lab frame
+# (lammps-pkg-dm2/doc/model.md §8, R3)
+
+
+def rim_average(rc, vmax, rv, translation=(0.0, 0.0), shear=0.0):
+    """The known rim speed of a Lamb-Oseen vortex (core radius rc, peak v_theta vmax, counter-
+    clockwise) in a flow translation + (shear (y - y_c), 0), from the continuum: in each 1 um
+    ring over the rim (:func:`rim_rings`) the area average of |u_theta| by quadrature (200 radii
+    x 720 angles), the largest ring value. The tangential parts: the vortex's v_theta(r), the
+    translation's -U_x sin(phi) + U_y cos(phi), the shear's -shear r sin(phi)^2."""
+    from dm2tools.analysis.vortices import LAMB_OSEEN_VMAX, RIM_RING, rim_rings
+
+    circulation = vmax * 2 * np.pi * rc / LAMB_OSEEN_VMAX
+    phi = np.linspace(0, 2 * np.pi, 721)[:-1]
+    k0, k1 = rim_rings(rv)
+    best = -np.inf
+    for k in range(k0, k1 + 1):
+        r = k * RIM_RING + (np.arange(200) + 0.5) * RIM_RING / 200
+        R, P = np.meshgrid(r, phi)
+        ut = (circulation / (2 * np.pi * R) * (1 - np.exp(-R * R / (rc * rc)))
+              - translation[0] * np.sin(P) + translation[1] * np.cos(P)
+              - shear * R * np.sin(P) ** 2)
+        best = max(best, np.sum(np.abs(ut) * R) / np.sum(R))
+    return best
+
+
+#: a vortex of 40 m/s peak v_theta in a translation of 80 m/s (faster than its swirl: in that
+#: frame it shows no closed circulation) and a shear of 2e6 1/s (2 m/s per um)
+MOVING = dict(translation=(48.0, -64.0), shear=2e6)
+
+
+@pytest.mark.parametrize("rc", [4.0e-6, 2.5e-6])
+def test_rim_speed_in_a_moving_sheared_frame(rc):
+    """The rim speed of a Lamb-Oseen vortex (v_theta 40 m/s) sampled at the elements of a
+    hexagonal packing, in a translation of 80 m/s plus a uniform shear (u_x = 2e6 (y - y_c)) and
+    2 m/s of noise per component, at four centres off the lattice, taken at its true centre and
+    radius (the reading alone, not the detector): relative to the local mean motion it is the
+    vortex's own rim speed with the shear's rotation (35.4 m/s for r_c = 4 um: the local mean,
+    the disk's mean velocity, takes the translation out and the shear's mean over the disk is
+    zero); in the lab frame it is the reading of the translation past the vortex (55.7 m/s), as
+    the continuum quadrature of rim_average gives them.
+
+    Tolerance 2 m/s: the noise's standard error in a ring (~15 elements) is ~0.5 m/s, the
+    largest of two or three rings leans up by about one of those, and the lattice's sampling of
+    the rings was measured within 0.5 m/s without noise (20 centres).
+
+    Slips it catches (each tried): the local mean not subtracted (local = lab, 20 m/s off); the
+    radial component taken for the circumferential; the ring mean of the signed u_theta instead
+    of |u_theta| (the lab reading then equals the local one); a plain mean over the ring's
+    elements instead of the weights by angle (the lab reading off by up to 8 m/s)."""
+    from dm2tools.analysis.vortices import rim_speeds
+
+    pos = hex_lattice(60, 30)
+    rv = LAMB_OSEEN_RMAX * rc
+    local_known = rim_average(rc, 40.0, rv, shear=MOVING["shear"])
+    lab_known = rim_average(rc, 40.0, rv, **MOVING)
+    assert lab_known - local_known > 15.0            # the two frames differ: the test can tell
+    rng = np.random.default_rng(11)
+    for offset in ((0.0, 0.0), (0.31e-6, 0.17e-6), (0.52e-6, 0.44e-6), (0.77e-6, 0.83e-6)):
+        c = (30e-6 + offset[0], 25e-6 + offset[1])
+        vel = lamb_oseen_field(pos, [(c[0], c[1], rc, 40.0, 1)],
+                               background=MOVING["translation"], width=WIDTH)
+        vel[:, 0] += MOVING["shear"] * (pos[:, 1] - c[1])
+        vel += rng.normal(0, 2.0, vel.shape)
+        local, lab = rim_speeds(pos, vel, c, rv, WIDTH)
+        assert local == pytest.approx(local_known, abs=2.0), offset
+        assert lab == pytest.approx(lab_known, abs=2.0), offset
+
+
+def test_rim_speeds_of_the_detected_vortices():
+    """Through the detector (find_vortices): each vortex of VORTICES alone (the others' far
+    fields would add to its lab reading) in a uniform flow of (20, -89) m/s, faster than its
+    swirl, with 2 m/s of noise; the fit is exact there, so the rim speeds about the fitted
+    centre and radius are the known ones of rim_average within 2 m/s (as above), both senses of
+    rotation, and r_v down to 1.7 um (a rim ring [1, 2) um of >= 6 elements). Slip caught: the
+    lab reading taken in the local frame (or the reverse)."""
+    for k, (x0, y0, rc, vmax, sign) in enumerate(VORTICES):
+        pos, vel = lattice_flow([VORTICES[k]], background=(20.0, -89.0), seed=k)
+        found, _, _, _ = find_vortices(pos, vel, 0.0, WIDTH, -0.5e-6,
+                                       pos[:, 1].max() + 1e-6, min_vtheta=5.0)
+        f, _ = match(found, x0, y0)
+        rv = f["radius"]
+        assert f["rim_speed_local"] == pytest.approx(rim_average(rc, vmax, rv), abs=2.0)
+        assert f["rim_speed_lab"] == pytest.approx(
+            rim_average(rc, vmax, rv, translation=(20.0, -89.0)), abs=2.0)
+
+
+@pytest.fixture(scope="module")
+def waxing_run(tmp_path_factory):
+    """A dump of 6 frames with one vortex (r_c 3 um) whose peak v_theta is 0, 20, 40, 30, 15, 0
+    m/s in frames 0-5, in a uniform flow (0, -89) m/s (the wall frame ahead of a front: the
+    lab reading sees it), noise 1 m/s."""
+    path = tmp_path_factory.mktemp("waxing_run")
+    pos = hex_lattice(60, 30)
+    rng = np.random.default_rng(8)
+    frames = []
+    for k, vmax in enumerate((0.0, 20.0, 40.0, 30.0, 15.0, 0.0)):
+        vs = [(30e-6, 25e-6, 3e-6, vmax, 1)] if vmax else []
+        vel = lamb_oseen_field(pos, vs, background=(0.0, -89.0), width=WIDTH)
+        vel += rng.normal(0, 1.0, vel.shape)
+        frames.append((k * 50, {"x": pos[:, 0], "y": pos[:, 1], "vx": vel[:, 0],
+                                "vy": vel[:, 1]}))
+    write_dump(path / "dump.lammpstrj.gz", frames, (0, WIDTH, -0.5e-6, pos[:, 1].max() + 1e-6))
+    write_run_json(path / "run.json", v=89.0, dt=1e-11, dump_every=50, width=WIDTH,
+                   y_wall=-1.0e-6, **MATERIAL_KEYS)
+    return path
+
+
+def test_speeds_over_the_vortex_lifetime(waxing_run):
+    """R3's readings over a vortex's lifetime: the snapshot at frame 1 (0.5 ns, v_theta 20 m/s)
+    carries the largest of its track (frames 1-4, peak 40 m/s at frame 2): the fitted v_theta
+    within 10 % (the module's fit tolerance), the local rim speed within 2 m/s of the known 40
+    m/s reading (rim_average), the lab one within 3 m/s of the known reading of the vortex in
+    the 89 m/s flow; at the snapshot's own frame the readings of the 20 m/s vortex. Slips
+    caught: the track's first or snapshot frame taken instead of its largest, the smallest
+    instead of the largest (a snapshot value of 20 m/s either way)."""
+    run = RunDir(waxing_run)
+    va = Vortices(run.frames, run.params, run.reference, time_of_interest=0.5e-9,
+                  workers=1).run()
+    assert list(va.results.count) == [0, 1, 1, 1, 1, 0]
+    s = va.summary()["snapshot"][0]
+    rv = LAMB_OSEEN_RMAX * 3e-6
+    assert s["track_frames"] == 4
+    assert s["v_theta"] == pytest.approx(20.0, rel=0.1)
+    assert s["rim_speed_local"] == pytest.approx(rim_average(3e-6, 20.0, rv), abs=2.0)
+    assert s["track_v_theta"] == pytest.approx(40.0, rel=0.1)
+    assert s["track_rim_speed_local"] == pytest.approx(rim_average(3e-6, 40.0, rv), abs=2.0)
+    assert s["track_rim_speed_lab"] == pytest.approx(
+        rim_average(3e-6, 40.0, rv, translation=(0.0, -89.0)), abs=3.0)
+
+
+# ---------------------------------------------------------------------------------------------
+# R4: the size of the largest vortices per frame (lammps-pkg-dm2/doc/model.md §8, R4)
+
+
+def test_largest_three_per_frame_and_their_median():
+    """Synthetic detections of known diameters (um) in six frames, the front inside in frames
+    1-4: frame 1 (10, 8, 6, 1, 1) -> the 3 largest average 8; frame 2 (12, 2) -> fewer than
+    3, all of them: 7; frame 3 (15, 15, 15, 15) -> 15; frame 4 none; frames 0 (20) and 5 (30,
+    30, 30) with the front outside. The median over frames 1-3: 8 um, from 3 frames. Slips it
+    catches (each tried; the median each would give): the 2 or the 4 largest (9, 7), the 3
+    smallest (7), the mean over the frames instead of the median (10), frames with the front
+    outside counted (15), frames with fewer than 3 vortices left out (11.5), a frame without a
+    vortex counted as 0 (7.5)."""
+    from dm2tools.analysis.vortices import largest_diameter, largest_per_frame
+
+    det = {0: [20], 1: [10, 8, 6, 1, 1], 2: [12, 2], 3: [15, 15, 15, 15], 5: [30, 30, 30]}
+    frame = np.array([f for f, ds in det.items() for _ in ds])
+    diameter = np.array([d for ds in det.values() for d in ds], dtype=float) * 1e-6
+    rng = np.random.default_rng(2)
+    order = rng.permutation(len(frame))                 # detections in no particular order
+    per = largest_per_frame(frame[order], diameter[order], 6)
+    np.testing.assert_allclose(per, np.array([20, 8, 7, 15, np.nan, 30]) * 1e-6)
+    inside = np.array([False, True, True, True, True, False])
+    median, n = largest_diameter(per, inside)
+    assert median == pytest.approx(8e-6) and n == 3
+
+
+def test_front_inside_follows_the_front(tmp_path):
+    """front_inside on a plane front moving at a known speed (synthetic.step_front_run: U_s
+    4000 m/s, 30 rows of a 52 um specimen): inside from the frame where the front has left the
+    impact end until it is within 2 cells of the free surface, as ShockFront's ``inside``."""
+    from dm2tools.analysis.front import ShockFront
+    from dm2tools.analysis.vortices import front_inside
+    from dm2tools.synthetic import step_front_run
+
+    path = step_front_run(tmp_path / "front", nframes=30, wobble=0.0)
+    run = RunDir(path)
+    sf = ShockFront(run.frames, run.params, run.reference).run()
+    got = [front_inside(run.reference, run.frames.frame(i, run.params), run.params.v)
+           for i in range(len(run.frames))]
+    assert got == list(sf.results.inside)
+    assert any(got) and not all(got)

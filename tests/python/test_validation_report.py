@@ -34,6 +34,7 @@ def fake_run(v, seed, tmp=None, **over):
                          "t_median": 35e-9, "source": "fs_grains.txt"},
          "reynolds": {"re": 0.03 if v < 120 else 0.8},
          "vortices": {"median_diameter": 9e-6 if v < 120 else 3e-6, "time_of_interest": 14e-9,
+                      "largest3_diameter": 9e-6 if v < 120 else 3e-6,
                       "snapshot": [{"time": 14e-9, "x": 1e-5, "height": 2e-5,
                                     "diameter": 12e-6, "v_theta": 45.0, "shear_rate": 7e6,
                                     "location": "triple point", "sign": 1, "track": 1}]},
@@ -105,7 +106,7 @@ def test_verdict_length_dependent_and_none_found():
 
 
 def test_ratio_check_pairs_the_seeds():
-    groups = {89: [fake_run(89, 1), fake_run(89, 2, vortices__median_diameter=6e-6)],
+    groups = {89: [fake_run(89, 1), fake_run(89, 2, vortices__largest3_diameter=6e-6)],
               250: [fake_run(250, 1), fake_run(250, 2)]}
     c = check("R4", 89)
     vals = val.check_values(c, groups)

@@ -398,6 +398,17 @@ def _vortex_cell(groups, v):
                   f"{c.q('vortices.median_shear_rate', 1, 2, '1/s')}, median lifetime "
                   f"{c.q('vortices.median_lifetime', NS, 2, 'ns')}; at a grain boundary or "
                   f"triple point: {c.q('vortices.boundary_fraction', 1, 2)}")
+    text += (f"; the 3 largest per frame (median over the frames with the front inside): d "
+             f"{c.q('vortices.largest3_diameter', UM, 3, 'µm')}")
+    # R3's readings of the largest vortex at the snapshot (model.md §8): at its frame and the
+    # largest over its track
+    text += (f"; the largest at the snapshot: v_θ (fit) "
+             f"{c.q('vortices.snapshot.0.v_theta', 1, 3, 'm/s')}, over its track "
+             f"{c.q('vortices.snapshot.0.track_v_theta', 1, 3, 'm/s')}; rim speed relative to "
+             f"the local mean {c.q('vortices.snapshot.0.rim_speed_local', 1, 3, 'm/s')}, over "
+             f"its track {c.q('vortices.snapshot.0.track_rim_speed_local', 1, 3, 'm/s')}; in "
+             f"the lab (wall) frame {c.q('vortices.snapshot.0.rim_speed_lab', 1, 3, 'm/s')}, "
+             f"over its track {c.q('vortices.snapshot.0.track_rim_speed_lab', 1, 3, 'm/s')}")
     snap = get(c.runs[0], "vortices.snapshot") or []
     if snap:
         big = "; ".join(f"d {s['diameter'] * UM:.1f} µm, v_θ {s['v_theta']:.0f} m/s, "
@@ -407,11 +418,16 @@ def _vortex_cell(groups, v):
 
 
 def _size_ratio(groups):
-    a = stats(get(m, "vortices.median_diameter") for m in groups.get(89, []))
-    b = stats(get(m, "vortices.median_diameter") for m in groups.get(250, []))
-    if a is None or b is None or not b["mean"]:
-        return ""
-    return f"; size ratio 89/250 = {a['mean'] / b['mean']:.2g}"
+    """The size ratio 89/250 of R4 (the 3 largest per frame) and, beside it, that of the
+    median over all detections (the detector's floor), means over the seeds."""
+    parts = []
+    for label, path in (("3 largest per frame", "vortices.largest3_diameter"),
+                        ("median of all detections", "vortices.median_diameter")):
+        a = stats(get(m, path) for m in groups.get(89, []))
+        b = stats(get(m, path) for m in groups.get(250, []))
+        if a is not None and b is not None and b["mean"]:
+            parts.append(f"{label} {a['mean'] / b['mean']:.2g}")
+    return f"; size ratio 89/250: {', '.join(parts)}" if parts else ""
 
 
 def _r3_extra(groups):
@@ -444,23 +460,40 @@ REGISTRY.register(AnalysisSpec(
     rows=("R3", "R4"),
     report_rows=(
         ReportRow(id="R3", figure="vortices, 89 m/s",
-                  paper="transient (lifetime a few ns), 10–15 µm across, one inside a grain, "
-                        "one at a triple point; ~50 m/s; shear rate ~1e7 1/s",
+                  paper="transient (lifetime a few ns), the two major ones 10–15 µm across, "
+                        "one inside a grain, one at a triple point; that one (Fig. 7b) about "
+                        "10 µm across, circumferential velocity 50 m/s, read off a vector "
+                        "plot; shear rate ~1e7 1/s",
                   experiment="—", project=lambda groups: _vortex_cell(groups, 89),
                   extra=_r3_extra,
                   how="Graftieaux's Γ2 > 2/π cores on the gridded field (0.5 µm; Galilean "
                       "invariant, no bulk removal needed), a Lamb–Oseen vortex in a strained "
                       "background fitted to the element velocities: diameter 2 × 1.1209 r_c, "
                       "v_θ its peak, shear rate v_θ/r_v; grains holding ≥ 15 % of the "
-                      "elements within r_v; tracked over frames → lifetime"),
+                      "elements within r_v; tracked over frames → lifetime; the rim speed "
+                      "(what a reader of a vector plot sees): in 1 µm rings over the rim "
+                      "(r_v/2 to r_v, ≥ 6 elements) the azimuthal average of each element's "
+                      "|u_θ| (weighted by the angle it covers), the largest ring, relative to "
+                      "the mean velocity of the elements within r_v (local mean) and in the "
+                      "rigid wall's frame (lab; not the specimen's initial frame, where the "
+                      "shocked material streams past at v); R3's values: the largest vortex "
+                      "at 14 ns, the largest over its track"),
         ReportRow(id="R4", figure="vortices, 250 m/s",
                   paper="ubiquitous, < 5 µm; ~3× smaller than at 89 m/s", experiment="—",
                   project=lambda groups: _vortex_cell(groups, 250) + _size_ratio(groups),
                   extra=_r4_extra,
-                  how="as R3; the size ratio is the median diameter over all frames at 89 m/s "
-                      "over that at 250 m/s")),
+                  how="as R3; per frame the mean diameter of its 3 largest vortices (all if "
+                      "fewer), the median over the frames with the front inside the specimen "
+                      "(R2's front below the free surface in ≥ 90 % of the columns); the size "
+                      "ratio is that at 89 m/s over that at 250 m/s, per seed; the median of "
+                      "all detections (the detector's floor, r_v ≥ 0.75 µm) beside it")),
     summary_items=(("vortices (all frames)", "vortices.n_vortices", 1, 3),
-                   ("median vortex d (µm)", "vortices.median_diameter", UM, 3)),
+                   ("median vortex d (µm)", "vortices.median_diameter", UM, 3),
+                   ("d of the 3 largest per frame (µm)", "vortices.largest3_diameter", UM, 3),
+                   ("largest vortex's rim speed, local mean, over its track (m/s)",
+                    "vortices.snapshot.0.track_rim_speed_local", 1, 3),
+                   ("largest vortex's rim speed, lab frame, over its track (m/s)",
+                    "vortices.snapshot.0.track_rim_speed_lab", 1, 3)),
     options=(_time_option("time_of_interest"),),
     figures=(Figure("velocity_field", figures.velocity_field, lambda analysis: True),
              Figure("vortex_zoom", figures.vortex_zooms)),
@@ -490,7 +523,10 @@ def _distributions_project(groups):
                   f"l = {c.q('distributions.relaxation_length', UM, 3, 'µm')}; p(normal) "
                   f"A {c.q('distributions.grains.A.p_normal', 1, 2)}, B "
                   f"{c.q('distributions.grains.B.p_normal', 1, 2)}, C "
-                  f"{c.q('distributions.grains.C.p_normal', 1, 2)}")
+                  f"{c.q('distributions.grains.C.p_normal', 1, 2)}; the former test (the raw "
+                  f"u_y, the grain's flow left in): τ "
+                  f"{c.q('distributions.relaxation_time_raw', NS, 3, 'ns')}, l "
+                  f"{c.q('distributions.relaxation_length_raw', UM, 3, 'µm')}")
 
 
 def _distributions_extra(groups):
@@ -512,10 +548,13 @@ REGISTRY.register(AnalysisSpec(
         paper="Poisson-like in the front → Maxwellian behind; multi-peaked; "
               "τ = l/U_s ≈ 11.5 ns",
         experiment="—", project=_distributions_project, extra=_distributions_extra,
-        how="per grain, D'Agostino–Pearson K² normality test of u_y = vy + v; l: the first "
-            "distance behind the front (6 µm bins, all frames) from which ≤ 20 % of the grains "
-            "reject normality (p < 0.05); A, B, C: grains nearest 0, l/2 and l behind the "
-            "front at 14 ns"),),
+        how="per grain and frame, the u_y = vy + v of its elements less the grain's "
+            "least-squares affine velocity field u0 + G (x − x̄) (its mean motion, velocity "
+            "gradient and rotation; positions unwrapped across the periodic edges), and "
+            "D'Agostino–Pearson's K² normality test of that residual; l: the first distance "
+            "behind the front (6 µm bins, all frames) from which ≤ 20 % of the grains reject "
+            "normality (p < 0.05); A, B, C: grains nearest 0, l/2 and l behind the front at "
+            "14 ns; the former test of the raw u_y beside it"),),
     summary_items=(("τ relaxation (ns)", "distributions.relaxation_time", NS, 3),),
     options=(_time_option("time"),
              CliOption("--grains", dict(type=int, nargs=3, metavar=("A", "B", "C"),

@@ -87,8 +87,8 @@ def velocity_field(analysis, folder, time=None):
     """Figs. 6 and 9: the velocity field at ``time`` (default: the vortex analysis's time).
 
     Left: every element coloured by u_y, with the front per column. Right: the velocity
-    relative to the local mean motion (row medians) on a grid, over the grains, with the
-    vortices found (circles of radius r_v); arrows longer than the 95th percentile of the
+    relative to the bulk motion (the median of each grid row) on a grid, over the grains, with
+    the vortices found (circles of radius r_v); arrows longer than the 95th percentile of the
     relative speed (at least 5 % of v) are drawn at that length (their colour is the top one).
     """
     run, ref, p = analysis.run, analysis.run.reference, analysis.run.params
@@ -133,7 +133,7 @@ def velocity_field(analysis, folder, time=None):
     # than 5 % of v (a quiet field is drawn quiet, not blown up to full-length noise)
     cap = max(np.nanpercentile(speed[ok], 95) if ok.any() else 0.0, 0.05 * p.v)
     q = _arrows(ax, gx[ok], gy[ok], rel.u[ok], rel.v[ok], spacing * UM, cap)
-    fig.colorbar(q, ax=ax, shrink=0.7, extend="max", label="|u - local mean| (m/s)")
+    fig.colorbar(q, ax=ax, shrink=0.7, extend="max", label="|u - row median| (m/s)")
     n = 0
     if vort is not None:
         vt = vort.results.vortices
@@ -142,7 +142,7 @@ def velocity_field(analysis, folder, time=None):
                                 vt["radius"][k] * UM, fill=False, lw=2, zorder=4,
                                 color="tab:blue" if vt["sign"][k] > 0 else "tab:red"))
             n += 1
-    ax.set_title(f"relative to the local mean motion, over the grains\n{n} "
+    ax.set_title(f"relative to the bulk motion (row medians), over the grains\n{n} "
                  f"vort{'ex' if n == 1 else 'ices'} (circles of radius r_v; blue "
                  "counter-clockwise, red clockwise)", fontsize=10)
     if f is not None:
@@ -198,7 +198,9 @@ def vortex_zooms(analysis, folder, count=2, time=None):
         ax.plot(0, 0, "k+", ms=10, zorder=5)
         ax.set_title(f"t = {vt['time'][k] * NS:.1f} ns, {vt['location'][k]}\n"
                      f"d = {vt['diameter'][k] * UM:.1f} um, v_theta = {vt['v_theta'][k]:.0f} "
-                     f"m/s, shear {vt['shear_rate'][k]:.1e} 1/s", fontsize=10)
+                     f"m/s, shear {vt['shear_rate'][k]:.1e} 1/s\nrim speed "
+                     f"{vt['rim_speed_local'][k]:.0f} m/s (local mean), "
+                     f"{vt['rim_speed_lab'][k]:.0f} m/s (lab)", fontsize=10)
         ax.set_xlabel("x - x_c (um)")
         ax.set_ylabel("y - y_c (um)")
     return _save(fig, folder, "vortex_zoom.png")
@@ -260,7 +262,11 @@ def surface_histories(analysis, folder):
 
 
 def distributions(analysis, folder):
-    """Fig. 11: u_y histograms in grains A (in the front), B, C (behind), and the relaxation."""
+    """Fig. 11: u_y histograms in grains A (in the front), B, C (behind), and the relaxation.
+
+    Each grain: the u_y tested (the grain's affine flow removed, its mean added back; bars,
+    with the Maxwellian of the same mean and spread) and its raw u_y (outline); the relaxation
+    curve of the test and that of the former test of the raw u_y."""
     d = analysis.analyses["distributions"]
     r = d.results
     p = analysis.run.params
@@ -270,9 +276,14 @@ def distributions(analysis, folder):
     axes = axes[0]
     for ax, name in zip(axes, names):
         i, k = r.selected[name]
-        u = r.samples[name]
-        ax.hist(u, bins=max(8, int(np.sqrt(len(u)) * 1.5)), density=True, color="tab:blue",
-                alpha=0.6)
+        raw = r.samples[name]
+        u = r.residual_samples[name] + raw.mean()
+        bins = np.histogram_bin_edges(np.concatenate([u, raw]),
+                                      bins=max(8, int(np.sqrt(len(u)) * 1.5)))
+        ax.hist(u, bins=bins, density=True, color="tab:blue", alpha=0.6,
+                label="less the grain's affine flow")
+        ax.hist(raw, bins=bins, density=True, histtype="step", color="0.3", lw=1,
+                label="raw u_y")
         m, sd = u.mean(), u.std()
         if sd > 0:
             xs = np.linspace(u.min() - sd, u.max() + sd, 200)
@@ -288,7 +299,11 @@ def distributions(analysis, folder):
     axes[0].set_ylabel("probability density (s/m)")
     ax = axes[-1]
     if len(r.relaxation_bins):
-        ax.plot(r.relaxation_bins * UM, r.relaxation_fraction, "o-")
+        ax.plot(r.relaxation_bins * UM, r.relaxation_fraction, "o-",
+                label="affine flow removed")
+        if len(getattr(r, "relaxation_bins_raw", ())):
+            ax.plot(r.relaxation_bins_raw * UM, r.relaxation_fraction_raw, "s:", color="0.5",
+                    ms=3, label="raw u_y (former test)")
         ax.axhline(d.alpha, color="0.5", ls=":", label=f"false-alarm rate {d.alpha:g}")
         ax.axhline(d.max_fraction, color="tab:red", ls="--", lw=0.8,
                    label=f"threshold {d.max_fraction:g}")

@@ -185,7 +185,8 @@ def _noise_estimate(ms):
 def largest_vortices(groups, k=3):
     """Per velocity, the ``k`` largest vortices of the snapshot frame (14 ns below 170 m/s,
     18 ns above), rank by rank over the seeds: {v: [{rank, n, diameter, v_theta, shear_rate,
-    height (stats dicts), locations {name: count}, time}]}."""
+    height, track_v_theta, track_rim_speed_local, track_rim_speed_lab (stats dicts; track_*:
+    the largest over the vortex's track), locations {name: count}, time}]}."""
     out = {}
     for v, ms in groups.items():
         ranks = []
@@ -203,6 +204,9 @@ def largest_vortices(groups, k=3):
                           "v_theta": stats(it.get("v_theta") for it in items),
                           "shear_rate": stats(it.get("shear_rate") for it in items),
                           "height": stats(it.get("height") for it in items),
+                          **{key: stats(it.get(key) for it in items)
+                             for key in ("track_v_theta", "track_rim_speed_local",
+                                         "track_rim_speed_lab")},
                           "locations": locs})
         out[v] = ranks
     return out
@@ -435,17 +439,25 @@ def build_report(runs, out_dir, figures=None, command=None, detector=True):
           "largest (by diameter) of the frame nearest 14 ns (below 170 m/s; 18 ns above), "
           "rank by rank, mean ± standard deviation over the seeds; location = the grains "
           "holding ≥ 15 % of the elements within r_v (1: in a grain, 2: at a boundary, 3+: "
-          "at a triple point), counted over the seeds.", "",
-          "| v (m/s) | rank | runs | diameter (µm) | v_θ (m/s) | shear rate (1/s) | height "
-          "(µm) | location |", "|---|---|---|---|---|---|---|---|"]
+          "at a triple point), counted over the seeds. The speeds (model.md §8, R3): v_θ the "
+          "fitted Lamb–Oseen peak at the snapshot; over the vortex's track (the largest over "
+          "its frames) the fitted v_θ and the rim speed, the largest azimuthal average of "
+          "|u_θ| in 1 µm rings over its rim (r_v/2 to r_v), relative to the mean velocity of "
+          "its disk (local) and in the rigid wall's frame (lab).", "",
+          "| v (m/s) | rank | runs | diameter (µm) | v_θ (m/s) | over its track: v_θ, rim "
+          "speed local, lab (m/s) | shear rate (1/s) | height (µm) | location |",
+          "|---|---|---|---|---|---|---|---|---|"]
     for v, ranks in big.items():
         if not ranks:
-            L.append(f"| {v} | — | 0 | no vortex at the snapshot | | | | |")
+            L.append(f"| {v} | — | 0 | no vortex at the snapshot | | | | | |")
         for rk in ranks:
             locs = ", ".join(f"{k} {n}" for k, n in sorted(rk["locations"].items(),
                                                              key=lambda t: -t[1]))
+            track = "; ".join(fmt_stats(rk.get(key), 1, 3) for key in (
+                "track_v_theta", "track_rim_speed_local", "track_rim_speed_lab"))
             L.append(f"| {v} | {rk['rank']} | {rk['n']} | {fmt_stats(rk['diameter'], UM, 3)} | "
-                     f"{fmt_stats(rk['v_theta'], 1, 3)} | {fmt_stats(rk['shear_rate'], 1, 2)} | "
+                     f"{fmt_stats(rk['v_theta'], 1, 3)} | {track} | "
+                     f"{fmt_stats(rk['shear_rate'], 1, 2)} | "
                      f"{fmt_stats(rk['height'], UM, 3)} | {locs} |")
 
     # the detector on synthetic fields
@@ -501,6 +513,8 @@ def build_report(runs, out_dir, figures=None, command=None, detector=True):
     c = Cell(groups, 89)
     L += ["", "## R10: the relaxation time", "",
           "Per grain and frame the D'Agostino–Pearson K² test of the u_y of its elements "
+          "less the grain's least-squares affine velocity field (its mean motion, velocity "
+          "gradient and rotation; model.md §8, R10) "
           "(normal = Maxwellian if p ≥ 0.05); the grains of all frames with the front inside "
           "the specimen pooled in 6 µm bins of their distance behind the front; l = the "
           "distance where the fraction of non-normal grains falls through 0.2 and stays at "
@@ -514,6 +528,9 @@ def build_report(runs, out_dir, figures=None, command=None, detector=True):
                  f"A {c.q('distributions.grains.A.p_normal', 1, 2)}, "
                  f"B {c.q('distributions.grains.B.p_normal', 1, 2)}, "
                  f"C {c.q('distributions.grains.C.p_normal', 1, 2)}")
+        L.append(f"- the former test, of the raw u_y (the grain's flow left in): τ = "
+                 f"{c.q('distributions.relaxation_time_raw', NS, 3, 'ns')}, l = "
+                 f"{c.q('distributions.relaxation_length_raw', UM, 3, 'µm')}")
         if reason10:
             L.append(f"- none found: {reason10}")
     else:

@@ -104,13 +104,26 @@ BANDS = {
                  None, UM, "µm", source="the paper's 10–15 µm across",
                  none_text="no vortex at the 14 ns frame"),
            Check("R3", 89, "its v_θ", "vortices.snapshot.0.v_theta", 35.0, 65.0, 50.0, 1.0,
-                 "m/s", source="the paper's ~50 m/s ± 30 % (project's choice)",
+                 "m/s", source="the paper's 50 m/s ± 30 % (project's choice); the fitted "
+                 "Lamb–Oseen peak at the 14 ns frame",
+                 none_text="no vortex at the 14 ns frame"),
+           Check("R3", 89, "its rim speed, local mean", "vortices.snapshot.0.track_rim_speed_local",
+                 35.0, 65.0, 50.0, 1.0, "m/s",
+                 source="the paper's 50 m/s ± 30 % (project's choice); the largest over the "
+                        "vortex's track",
+                 none_text="no vortex at the 14 ns frame"),
+           Check("R3", 89, "its rim speed, lab frame", "vortices.snapshot.0.track_rim_speed_lab",
+                 35.0, 65.0, 50.0, 1.0, "m/s",
+                 source="the paper's 50 m/s ± 30 % (project's choice); the largest over the "
+                        "vortex's track, in the rigid wall's frame",
                  none_text="no vortex at the 14 ns frame")),
-    "R4": (Check("R4", 250, "median vortex d", "vortices.median_diameter", 0.0, 5e-6, None, UM,
-                 "µm", band_text="< 5 µm", source="the paper's 'less than 5 µm'"),
-           Check("R4", 89, "size ratio 89/250", "vortices.median_diameter", 2.0, 4.0, 3.0,
-                 digits=2, over=250,
-                 source="the paper's ~3× (project's band 2–4)")),
+    "R4": (Check("R4", 250, "d of the 3 largest per frame", "vortices.largest3_diameter", 0.0,
+                 5e-6, None, UM, "µm", band_text="< 5 µm",
+                 source="the paper's 'less than 5 μm' (the vortices of its Fig. 9)"),
+           Check("R4", 89, "size ratio 89/250, 3 largest per frame", "vortices.largest3_diameter",
+                 2.0, 4.0, 3.0, digits=2, over=250,
+                 source="the paper's 'three-fold decrease in diameter' (project's band "
+                        "2–4)")),
     "R5": (Check("R5", 89, "Δu_FS", "freesurface.du_fs", 10.0, 18.0, 13.5, 1.0, "m/s",
                  source="the experiment's 14 m/s ± 4 m/s (project's choice; paper 13.5 m/s)"),),
     "R6": (_pm30("R6", 250, "Δu_FS", "freesurface.du_fs", 44.6, unit="m/s"),),
@@ -142,8 +155,9 @@ BANDS = {
 #: what the paper and the experiments report, per (row, velocity)
 PAPER = {
     ("R1", 250): "8.0 GPa", ("R2", 89): "non-uniform, 35–45 µm from the impact end",
-    ("R3", 89): "transient (a few ns), 10–15 µm across, one in a grain, one at a triple "
-                "point; v_θ ~50 m/s; shear rate ~1e7 1/s",
+    ("R3", 89): "transient (a few ns), the two major ones 10–15 µm across, one in a grain, one "
+                "at a triple point; that one (Fig. 7b) about 10 µm across, circumferential "
+                "velocity 50 m/s, read off a vector plot; shear rate ~1e7 1/s",
     ("R4", 250): "ubiquitous, < 5 µm; ~3× smaller than at 89 m/s",
     ("R5", 89): "13.5 m/s", ("R6", 250): "44.6 m/s", ("R7", 89): "6.75/89 = 0.076",
     ("R7", 175): "14.5/175 = 0.083", ("R7", 250): "22.3/250 = 0.089", ("R8", 89): "40.8 ns",
@@ -174,9 +188,13 @@ DEFINITIONS = {
           "impact end",
     "R3": "Graftieaux Γ2 > 2/π cores of the gridded velocity field, a Lamb–Oseen "
           "vortex fitted to the element velocities (d = 2 × 1.1209 r_c, v_θ its peak); "
-          "the largest at the 14 ns frame",
-    "R4": "as R3, all frames: median diameter at 250 m/s; size ratio = median d "
-          "at 89 m/s over median d at 250 m/s, per seed",
+          "the largest at the 14 ns frame; its rim speed, the largest azimuthal average of "
+          "|u_θ| in 1 µm rings over its rim (r_v/2 to r_v), relative to the mean velocity of "
+          "its disk (local mean) and in the rigid wall's frame (lab), each the largest over "
+          "the vortex's track",
+    "R4": "as R3; per frame the mean d of its 3 largest vortices, the median over the frames "
+          "with the front inside the specimen: at 250 m/s, and at 89 m/s over 250 m/s per "
+          "seed (the size ratio); the median d of all detections beside it",
     "R5": "Δu_FS = standard deviation over the n free-surface grains of each grain's mean "
           "free-surface u_y, when the mean first reaches v (half of the 2v rise); its "
           "sampling error per run Δu_FS/√(2(n−1)); R5, R6, R7 and R9 restate this one "
@@ -189,7 +207,8 @@ DEFINITIONS = {
           "of R5/R6 (their measurement restated), η = the run's C_n (Grady's model at the jump "
           "pressure)",
     "R10": "τ = l/U_s, l = the distance behind the front where the fraction of "
-           "grains whose u_y histogram is not normal (D'Agostino–Pearson p < 0.05) falls "
+           "grains whose u_y, less the grain's least-squares affine velocity field (mean "
+           "motion, gradient, rotation), is not normal (D'Agostino–Pearson p < 0.05) falls "
            "through 0.2 (6 µm bins, all frames)",
     "R11": "ejecta = specimen elements outside the largest cluster of pairs closer than r_max, "
            "above the free surface and faster than it by > 5 % of v, at the last frame, "

@@ -4,20 +4,29 @@ Paper (Section IV, Fig. 11): "the distribution functions of longitudinal particl
 the case of 89 m/s at three different locations identified as A, B, and C": "within the rising
 shock front, immediately behind it, and a certain distance away from the front". "The
 distribution evolves from a Poisson-type distribution to a more normal Maxwellian
-distribution"; "if the location of grain C is used to estimate the characteristic relaxation
-time tau ..., then tau can be estimated by l / U_s, where l is the longitudinal distance between
-the centers of grain A and C. The value estimated is 11.5 ns." Multi-peaked distributions are
-noted. Definition (lammps-pkg-dm2/doc/model.md §8, R10): histogram of element velocities
-within one grain at one time.
+distribution"; "If the location of grain C is used to estimate the characteristic relaxation
+time τ for the distribution, then τ can be estimated by l/U_s , where l is the longitudinal
+distance between the centers of grain A and C. The value estimated is 11.5 ns." It also notes
+"The appearance of multi-peaks in the distribution functions". Definition, and its reasons:
+lammps-pkg-dm2/doc/model.md §8, R10.
 
-Here, for every grain and frame (numpy over all grains at once, from per-grain sums of powers):
-the number of elements n, the mean, standard deviation, skewness g1 and excess kurtosis g2 of
-the longitudinal particle velocity u_y = vy + v of its elements, and D'Agostino and Pearson's
-omnibus statistic K^2 = Z(g1)^2 + Z(g2)^2 (D'Agostino, Belanger & D'Agostino, Am. Stat. 44, 316
-(1990); the same as ``scipy.stats.normaltest``), with its p-value from chi^2 with 2 degrees of
-freedom. A grain's distribution is "Maxwellian" (a 1D Maxwellian is a Gaussian) when p >=
-``alpha`` (default 0.05). The grain's distance behind the front is the mean front height
-(:mod:`.front`) minus its centroid height.
+Here, for every grain and frame (numpy over all grains at once, from per-grain sums):
+
+1. **The grain's own flow removed** (:func:`grain_affine_residual`): the least-squares affine
+   velocity field u = u0 + G (x - x_mean) over the grain's element positions (x unwrapped
+   across the periodic edges to the grain's first element), fitted to both components (u0 the
+   grain's mean velocity, G its 2x2 velocity gradient: strain and rotation); each element's
+   velocity less that field. Least squares fits G's rows separately: the u_y residual depends
+   on vy alone, and vx gives G's other row.
+2. **The test**: the number of elements n, the mean and standard deviation of the
+   longitudinal particle velocity u_y = vy + v, and, of the u_y residual, the standard
+   deviation, skewness g1 and excess kurtosis g2 and D'Agostino and Pearson's omnibus
+   statistic K^2 = Z(g1)^2 + Z(g2)^2 (D'Agostino, Belanger & D'Agostino, Am. Stat. 44, 316
+   (1990); the same as ``scipy.stats.normaltest``), with its p-value from chi^2 with 2 degrees
+   of freedom. A grain's distribution is "Maxwellian" (a 1D Maxwellian is a Gaussian) when p
+   >= ``alpha`` (default 0.05). The former criterion, the same test of the raw u_y (its flow
+   left in), is kept beside it (``p_raw``, ``relaxation_length_raw``). The grain's distance
+   behind the front is the mean front height (:mod:`.front`) minus its centroid height.
 
 Relaxation: pooling the grains of all frames in which the front is inside the specimen, in bins
 of distance behind the front (``bin_width``, default 6 um = half a grain), the fraction of
@@ -49,6 +58,47 @@ def grain_moments(group, values, ngroups):
         g1 = m3 / m2 ** 1.5
         g2 = m4 / (m2 * m2) - 3.0
     return n, mean, np.sqrt(m2), g1, g2
+
+
+def grain_affine_residual(group, pos, vel, ngroups, width, first=None):
+    """Each element's velocity less its grain's least-squares affine velocity field.
+
+    ``group`` (N,) grain index 0..ngroups-1, ``pos`` (N, 2) positions, ``vel`` (N, 2)
+    velocities (any frame). Per grain the field u = u0 + G (x - x_mean) minimises the sum over
+    its elements of |u - vel|^2 (both components; G a general 2x2 matrix, its rows fitted
+    separately); x is unwrapped across the periodic width ``width`` to the position of the
+    grain's first element (``first`` (ngroups,) the index of one element of each grain;
+    default the first in ``group``). Returns (residual (N, 2), G (ngroups, 2, 2)); NaN for a
+    grain whose elements are collinear (or fewer than 3).
+    """
+    group = np.asarray(group)
+    if first is None:
+        _, first = np.unique(group, return_index=True)
+    x = np.mod(pos[:, 0] - pos[first, 0][group] + 0.5 * width, width) - 0.5 * width
+    y = pos[:, 1]
+    n = np.bincount(group, minlength=ngroups).astype(np.float64)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        xm = np.bincount(group, x, ngroups) / n
+        ym = np.bincount(group, y, ngroups) / n
+        xc, yc = x - xm[group], y - ym[group]
+        sxx = np.bincount(group, xc * xc, ngroups)
+        sxy = np.bincount(group, xc * yc, ngroups)
+        syy = np.bincount(group, yc * yc, ngroups)
+        det = sxx * syy - sxy * sxy
+        bad = ~(det > 1e-12 * (sxx + syy) ** 2)             # collinear (or one element)
+        det = np.where(bad, np.nan, det)
+        res = np.empty_like(vel, dtype=np.float64)
+        G = np.empty((ngroups, 2, 2))
+        for c in range(2):
+            u = vel[:, c]
+            um = np.bincount(group, u, ngroups) / n
+            sxu = np.bincount(group, xc * u, ngroups)
+            syu = np.bincount(group, yc * u, ngroups)
+            gx = (sxu * syy - syu * sxy) / det              # du_c/dx
+            gy = (syu * sxx - sxu * sxy) / det              # du_c/dy
+            G[:, c, 0], G[:, c, 1] = gx, gy
+            res[:, c] = u - um[group] - gx[group] * xc - gy[group] * yc
+    return res, G
 
 
 def normality_k2(n, g1, g2):
@@ -142,12 +192,15 @@ class GrainVelocityDistributions(Dm2Analysis):
     Results
     -------
     time (F,), grains (G,), front (F,) mean front height above the wall (NaN when not inside);
-    per (F, G): n, mean, std, skew, kurtosis, k2, p, centroid (height above the wall),
-    distance (behind the front); relaxation_length, relaxation_bins, relaxation_fraction,
-    relaxation_counts; figure_frame: the frame of grains A, B, C (the one nearest ``time`` if
-    the front is inside the specimen then, else the last one where it is); selected: dict
-    name -> (frame, grain index) of grains A, B, C; samples: dict name -> the u_y of their
-    elements.
+    per (F, G): n, mean and std of u_y; skew, kurtosis, k2, p, residual_std of the u_y
+    residual (the grain's affine flow removed: :func:`grain_affine_residual`), p_raw (the test
+    of u_y itself), centroid (height above the wall), distance (behind the front), maxwellian,
+    maxwellian_raw; relaxation_length, relaxation_bins, relaxation_fraction,
+    relaxation_counts, and relaxation_length_raw, relaxation_bins_raw,
+    relaxation_fraction_raw of the raw test; figure_frame: the frame of grains A, B, C (the
+    one nearest ``time`` if the front is inside the specimen then, else the last one where it
+    is); selected: dict name -> (frame, grain index) of grains A, B, C; samples,
+    residual_samples: dict name -> the u_y of their elements, and its residual.
     """
 
     def __init__(self, atoms, params, reference=None, min_elements=20, alpha=0.05,
@@ -171,12 +224,15 @@ class GrainVelocityDistributions(Dm2Analysis):
         sel = np.nonzero(ref.specimen)[0]
         self._idx, self._g, grains, counts = grains_of(ref.mol, sel, self.min_elements)
         self._ng = len(grains)
+        self._first = np.unique(self._g, return_index=True)[1]
         self.results.grains = grains
         shape = (self.n_frames, self._ng)
         self._arr = {k: np.full(shape, np.nan) for k in
-                     ("n", "mean", "std", "skew", "kurtosis", "k2", "p", "centroid")}
+                     ("n", "mean", "std", "skew", "kurtosis", "k2", "p", "p_raw",
+                      "residual_std", "centroid")}
         self._front = np.full(self.n_frames, np.nan)
         self._uy = []
+        self._res = []
 
     def _single_frame(self):
         self._record_time()
@@ -184,11 +240,17 @@ class GrainVelocityDistributions(Dm2Analysis):
         ref = self.reference
         i = self.frame_index
         uy = frame.u[self._idx, 1]
-        n, mean, std, g1, g2 = grain_moments(self._g, uy, self._ng)
+        n, mean, std, g1r, g2r = grain_moments(self._g, uy, self._ng)
+        _, p_raw = normality_k2(n, g1r, g2r)
+        # the test of the u_y left when the grain's own affine flow is removed (model.md §8)
+        res, _ = grain_affine_residual(self._g, frame.pos[self._idx], frame.u[self._idx],
+                                       self._ng, ref.width, self._first)
+        _, _, rstd, g1, g2 = grain_moments(self._g, res[:, 1], self._ng)
         k2, p = normality_k2(n, g1, g2)
         cy = np.bincount(self._g, frame.pos[self._idx, 1], self._ng) / n - ref.y_impact
-        for key, val in zip(("n", "mean", "std", "skew", "kurtosis", "k2", "p", "centroid"),
-                            (n, mean, std, g1, g2, k2, p, cy)):
+        for key, val in zip(("n", "mean", "std", "skew", "kurtosis", "k2", "p", "p_raw",
+                             "residual_std", "centroid"),
+                            (n, mean, std, g1, g2, k2, p, p_raw, rstd, cy)):
             self._arr[key][i] = val
         cells, _, yc = column_cells(ref, frame, self.column_width, self.bin_height,
                                     frame.u[:, 1])
@@ -198,6 +260,7 @@ class GrainVelocityDistributions(Dm2Analysis):
         if np.isfinite(front).sum() >= 0.9 * len(front):
             self._front[i] = np.nanmean(front) - ref.y_impact
         self._uy.append(uy.astype(np.float32))
+        self._res.append(res[:, 1].astype(np.float32))
 
     def _conclude(self):
         r = self.results
@@ -207,6 +270,7 @@ class GrainVelocityDistributions(Dm2Analysis):
         r.front = self._front
         r.distance = self._front[:, None] - r.centroid
         r.maxwellian = r.p >= self.alpha
+        r.maxwellian_raw = r.p_raw >= self.alpha
         inside = np.isfinite(self._front)
         d = r.distance[inside].ravel()
         m = r.maxwellian[inside].ravel()
@@ -214,11 +278,17 @@ class GrainVelocityDistributions(Dm2Analysis):
         (r.relaxation_length, r.relaxation_bins, r.relaxation_fraction,
          r.relaxation_counts) = relaxation_length(d[valid], m[valid], self.bin_width,
                                                   self.max_fraction)
-        r.selected, r.samples = {}, {}
+        # the former criterion (the raw u_y), beside it
+        valid = np.isfinite(r.p_raw[inside].ravel())
+        (r.relaxation_length_raw, r.relaxation_bins_raw, r.relaxation_fraction_raw,
+         _) = relaxation_length(d[valid], r.maxwellian_raw[inside].ravel()[valid],
+                                self.bin_width, self.max_fraction)
+        r.selected, r.samples, r.residual_samples = {}, {}, {}
         r.figure_frame = self._figure_frame(inside)
         if r.figure_frame is not None:
             i = r.figure_frame
             uy = self._uy[i].astype(np.float64)
+            res = self._res[i].astype(np.float64)
             length = r.relaxation_length
             gd = self.params.grain_diameter or self.params.PAPER_GRAIN_DIAMETER
             targets = ({"A": 0.0, "B": 0.5 * length, "C": length} if np.isfinite(length)
@@ -237,6 +307,7 @@ class GrainVelocityDistributions(Dm2Analysis):
                     k = int(np.nanargmin(np.abs(dist - target)))
                 r.selected[name] = (i, k)
                 r.samples[name] = uy[self._g == k]
+                r.residual_samples[name] = res[self._g == k]
 
     def _figure_frame(self, inside):
         """The frame nearest ``time`` if the front is inside then, else the last one with the
@@ -254,14 +325,19 @@ class GrainVelocityDistributions(Dm2Analysis):
             self.params.hugoniot.shock_speed(self.params.v))
         out = {"relaxation_length": r.relaxation_length,
                "relaxation_time": r.relaxation_length / us, "shock_speed_used": us,
-               "alpha": self.alpha, "bin_width": self.bin_width, "grains": {}}
+               "alpha": self.alpha, "bin_width": self.bin_width,
+               "criterion": "u_y less the grain's least-squares affine velocity field",
+               "relaxation_length_raw": r.relaxation_length_raw,
+               "relaxation_time_raw": r.relaxation_length_raw / us, "grains": {}}
         for name, (i, k) in r.selected.items():
             out["grains"][name] = {
                 "grain": int(r.grains[k]), "time": float(r.time[i]),
                 "distance_behind_front": float(r.distance[i, k]), "n": int(r.n[i, k]),
                 "mean": float(r.mean[i, k]), "std": float(r.std[i, k]),
+                "residual_std": float(r.residual_std[i, k]),
                 "skewness": float(r.skew[i, k]), "excess_kurtosis": float(r.kurtosis[i, k]),
-                "p_normal": float(r.p[i, k]), "maxwellian": bool(r.maxwellian[i, k])}
+                "p_normal": float(r.p[i, k]), "maxwellian": bool(r.maxwellian[i, k]),
+                "p_normal_raw": float(r.p_raw[i, k])}
         if {"A", "C"} <= set(r.selected):
             (ia, ka), (ic, kc) = r.selected["A"], r.selected["C"]
             out["distance_A_C"] = float(r.centroid[ia, ka] - r.centroid[ic, kc])

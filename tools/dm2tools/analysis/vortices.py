@@ -1,13 +1,15 @@
 """Vortices of the flow behind the shock front (R3, R4).
 
 Paper (Section IV, Figs. 6, 7, 9): at 89 m/s "a flow field with localized rotational
-deformation" appears, "highly transient", lifetime "on the order of a few nanoseconds"; the two
-major vortices are 10-15 um across, one "within a single grain", the other "at a triple point
-grain boundary"; the latter "has a diameter of about 10 um and the circumferential velocity of
-50 m/s. So, the rotational shear rate of the vortex is on the order of 1e7 1/s" (50 m/s over
-its 5 um radius). At 250 m/s small vortices, "less than 5 um", "became ubiquitous", about 3x
-smaller than at 89 m/s. Definition (lammps-pkg-dm2/doc/model.md §8, R3-R4): from the velocity
-field after removing the local mean (bulk) motion.
+deformation"; "The vortical structure is highly transient", its "typical lifetime" "on the
+order of a few nanoseconds"; of the two major vortices, 10-15 um across, one lies "within a
+single grain", the other "at a triple point grain boundary", and "The vortex in Fig. 7(b) has a
+diameter of about 10 μm and the circumferential velocity of 50 m/s. So, the rotational shear
+rate of the vortex is on the order of 10^7 1/s" (50 m/s over its 5 um radius). It reads that
+vortex off a vector plot of the velocity field, in a frame it does not name. At 250 m/s "Small
+vortices shown in Fig. 9, having the diameter less than 5 μm, became ubiquitous", with "a
+three-fold decrease in diameter for the velocity change of 89 to 250 m/s". Definitions, and
+their reasons: lammps-pkg-dm2/doc/model.md §8, R3 and R4.
 
 Method:
 
@@ -36,11 +38,21 @@ Method:
    the azimuthal mean of the circumferential velocity about the centre, relative to the fitted
    background, and the radius and value of its maximum (``radius_profile``,
    ``v_theta_profile``; coarser, rings of 0.5 um).
+   **Rim speed** (R3: what a reader of a vector plot sees): in rings 1 um wide about the
+   fitted centre over the rim (r_v/2 to r_v), the azimuthal average of each element's
+   |u_theta|, the largest ring value (:func:`rim_speed`), relative to the local mean motion
+   (less the mean velocity of the elements within r_v: ``rim_speed_local``) and in the frame
+   of the velocities given (the run's: the rigid wall's, the lab frame: ``rim_speed_lab``).
 5. **Where.** Grains of the elements within r_v of the centre holding at least 15 % of them:
    one = inside a grain, two = at a grain boundary, three or more = at a triple point.
 6. **Lifetime.** Vortices of the same sign in consecutive frames whose centres are closer than
    ``link_distance`` (or 0.75 r_v) are the same vortex (optimal assignment); a vortex seen in n
-   consecutive frames has the lifetime n x frame interval (within one frame interval).
+   consecutive frames has the lifetime n x frame interval (within one frame interval). Per
+   track, the largest v_theta and rim speeds over its frames (R3's readings over the vortex's
+   lifetime).
+7. **Size of the largest** (R4): per frame the mean diameter of its 3 largest vortices
+   (:func:`largest_per_frame`), the median over the frames with the front inside the specimen
+   (:func:`front_inside`, :func:`largest_diameter`): ``largest3_diameter``.
 """
 
 import multiprocessing
@@ -56,6 +68,7 @@ from scipy.optimize import leastsq, linear_sum_assignment
 
 from ..rundir import wrap_periodic
 from .base import Dm2Analysis, snapshot_time
+from .front import column_cells, column_fronts, column_tops
 
 try:        # the fit's residual and Jacobian in C (tools/setup.py); else numpy's, the same numbers
     from . import _lamboseen
@@ -569,6 +582,90 @@ def measure_vortex(pos, vel, centre, sign, scale, width, dr=0.5e-6, min_radius=0
             "fitted": fitted, "profile_r": r, "profile_vt": sign * vt}
 
 
+#: ring width of the rim speed (an element's diameter), m
+RIM_RING = 1.0e-6
+#: fewest elements in a ring of the rim speed
+RIM_MIN_COUNT = 6
+
+
+def rim_rings(radius, dr=RIM_RING):
+    """(first, last) index k of the rings [k dr, (k + 1) dr) that overlap the rim of a vortex
+    of radius r_v = ``radius``, the annulus r_v/2 <= r <= r_v."""
+    return int(np.floor(0.5 * radius / dr)), int(np.ceil(radius / dr)) - 1
+
+
+def rim_speed(dx, dy, u, v, radius, dr=RIM_RING, min_count=RIM_MIN_COUNT):
+    """The rim speed of a vortex of radius r_v = ``radius`` (lammps-pkg-dm2/doc/model.md §8,
+    R3): in each ring [k dr, (k + 1) dr) about its centre that overlaps the rim (the annulus
+    r_v/2 <= r <= r_v; :func:`rim_rings`) and holds at least ``min_count`` elements, the
+    azimuthal average of |u_theta|, the magnitude of the circumferential component of each
+    element's velocity, each element weighted by the angle it covers in its ring (half the
+    angles to its neighbours on either side); the largest ring value. ``dx``, ``dy`` the
+    elements' offsets from the centre, ``u``, ``v`` their velocities in the frame of the
+    reading. NaN if no ring qualifies.
+
+    The magnitude is taken element by element (the arrow a reader of a vector plot sees), not
+    of the ring's mean u_theta; the two agree where u_theta keeps its sign round the ring. The
+    weights: a lattice ring has its elements in a few directions only, and where |u_theta|
+    varies round the ring (a motion past the vortex) their plain mean is off by up to 20 %.
+    """
+    k0, k1 = rim_rings(radius, dr)
+    r = np.hypot(dx, dy)
+    k = np.floor(r / dr).astype(np.int64)
+    sel = (k >= k0) & (k <= k1) & (r > 0)            # (at the centre u_theta is undefined)
+    if not sel.any():
+        return np.nan
+    k, ddx, ddy, rr = k[sel] - k0, dx[sel], dy[sel], r[sel]
+    ut = np.abs(ddx * v[sel] - ddy * u[sel]) / rr
+    phi = np.arctan2(ddy, ddx)
+    o = np.lexsort((phi, k))                          # by ring, then by angle
+    k, phi, ut = k[o], phi[o], ut[o]
+    n = len(k)
+    idx = np.arange(n)
+    start = np.r_[True, k[1:] != k[:-1]]
+    end = np.r_[k[1:] != k[:-1], True]
+    first = np.maximum.accumulate(np.where(start, idx, 0))
+    last = np.minimum.accumulate(np.where(end, idx, n)[::-1])[::-1]
+    nxt = np.where(end, first, idx + 1)
+    prv = np.where(start, last, idx - 1)
+    gap_next = phi[nxt] - phi + np.where(end, 2 * np.pi, 0.0)
+    gap_prev = phi - phi[prv] + np.where(start, 2 * np.pi, 0.0)
+    w = 0.5 * (gap_next + gap_prev)
+    nr = k1 - k0 + 1
+    cnt = np.bincount(k, minlength=nr)
+    tot = np.bincount(k, w * ut, minlength=nr)
+    ok = cnt >= min_count
+    return float(np.max(tot[ok] / (2 * np.pi))) if ok.any() else np.nan
+
+
+def rim_speeds(pos, vel, centre, radius, width, y_sorted=None, dr=RIM_RING,
+               min_count=RIM_MIN_COUNT):
+    """The rim speed (:func:`rim_speed`) of the vortex of radius r_v = ``radius`` at ``centre``
+    in two frames: ``(local, lab)``. local: relative to the local mean motion, the element
+    velocities less the mean velocity of the elements within r_v of the centre (the vortex's
+    disk); lab: the velocities ``vel`` as given (the analysis passes the run's, the frame of the
+    rigid wall). ``y_sorted`` as :func:`measure_vortex`'s."""
+    reach = max(rim_rings(radius, dr)[1] + 1, 1) * dr
+    reach = max(reach, radius)
+    if y_sorted is not None:
+        order, ys = y_sorted
+        lo, hi = np.searchsorted(ys, (centre[1] - reach * (1 + 1e-9),
+                                      centre[1] + reach * (1 + 1e-9)))
+        band = np.sort(order[lo:hi])                # (the elements in their own order)
+        pos, vel = pos[band], vel[band]
+    dx = np.mod(pos[:, 0] - centre[0] + 0.5 * width, width) - 0.5 * width
+    dy = pos[:, 1] - centre[1]
+    r2 = dx * dx + dy * dy
+    near = r2 < reach * reach
+    dx, dy, u, v = dx[near], dy[near], vel[near, 0], vel[near, 1]
+    disk = r2[near] <= radius * radius
+    if not disk.any():
+        return np.nan, np.nan
+    lab = rim_speed(dx, dy, u, v, radius, dr, min_count)
+    local = rim_speed(dx, dy, u - u[disk].mean(), v - v[disk].mean(), radius, dr, min_count)
+    return local, lab
+
+
 def vortex_location(pos, mol, centre, radius, width, share=0.15):
     """Number of grains holding at least ``share`` of the elements within ``radius`` (when
     none does, a vortex over more than 1/share grains, the number of grains within it)."""
@@ -596,6 +693,8 @@ def find_vortices(pos, vel, x0, width, y0, y1, h=0.5e-6, sigma=0.6e-6, radius=2e
     ``min_vtheta``, r_v >= ``min_radius`` and a fit explaining >= ``min_fit_r2`` of the
     velocity variance around it; at most ``max_count`` cores (the largest) are fitted, each
     fit with at most ``max_nfev`` evaluations (default :data:`MAX_NFEV`).
+    Each vortex also has its rim speeds (:func:`rim_speeds`): ``rim_speed_local`` and
+    ``rim_speed_lab``, the latter in the frame of ``vel``.
     Returns (list of vortex dicts, the gridded field relative to the row-median bulk motion,
     Gamma_2, the bulk (ub, vb) per grid row).
     """
@@ -641,6 +740,9 @@ def find_vortices(pos, vel, x0, width, y0, y1, h=0.5e-6, sigma=0.6e-6, radius=2e
                 < max(k["radius"], f["radius"]) for k in kept):
             kept.append(f)
     found = kept
+    for f in found:
+        f["rim_speed_local"], f["rim_speed_lab"] = rim_speeds(
+            pos, vel, (f["x"], f["y"]), f["radius"], width, y_sorted=y_sorted)
     return found, rel, g2, (ub, vb)
 
 
@@ -680,6 +782,45 @@ def track_vortices(frame, x, y, sign, radius, width, link_distance=1.5e-6):
                 next_id += 1
         prev, prev_frame = cur, f
     return track
+
+
+# ---------------------------------------------------------------------------------------------
+# the size of the largest vortices per frame (R4)
+
+#: R4: a frame's size is the mean diameter of its LARGEST_K largest vortices (the metric
+#: ``largest3_diameter`` names it)
+LARGEST_K = 3
+
+
+def largest_per_frame(frame, diameter, n_frames, k=LARGEST_K):
+    """(n_frames,) per frame the mean diameter of its ``k`` largest vortices (all of them if
+    it has fewer), NaN for a frame without one; ``frame``, ``diameter`` over the vortices of
+    all frames (lammps-pkg-dm2/doc/model.md §8, R4)."""
+    out = np.full(n_frames, np.nan)
+    frame = np.asarray(frame)
+    diameter = np.asarray(diameter, dtype=np.float64)
+    for f in np.unique(frame):
+        d = diameter[(frame == f) & np.isfinite(diameter)]
+        if len(d):
+            out[f] = np.sort(d)[-k:].mean()
+    return out
+
+
+def largest_diameter(per_frame, use):
+    """The median of :func:`largest_per_frame`'s values over the frames ``use`` (bool, the
+    frames with the front inside the specimen) that have a vortex: (median, frames used)."""
+    ok = np.asarray(use, dtype=bool) & np.isfinite(per_frame)
+    return (float(np.median(per_frame[ok])) if ok.any() else np.nan), int(ok.sum())
+
+
+def front_inside(ref, frame, v, column_width=2e-6, bin_height=1e-6, share=0.9):
+    """Whether the front is inside the specimen in ``frame``: R2's front (u_y = v/2, scanning
+    down each column) below the free surface in at least ``share`` of the columns, as
+    :class:`~dm2tools.analysis.front.ShockFront`'s ``inside``."""
+    cells, _, yc = column_cells(ref, frame, column_width, bin_height, frame.u[:, 1])
+    front = column_fronts(cells, yc, 0.5 * v)
+    top = column_tops(ref, frame, column_width)
+    return bool(np.sum(front < top - 2 * bin_height) >= share * len(front))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -746,8 +887,10 @@ class Vortices(Dm2Analysis):
     time (F,), count (F,) vortices per frame; vortices: dict of 1-D arrays over all vortices of
     all frames (frame, time, x, y, height (above the impact end), sign, radius, diameter,
     v_theta, shear_rate, core_radius, circulation, fit_r2, radius_profile, v_theta_profile,
-    area_radius, n_grains, location, track); tracks: dict of arrays per
-    track (track, first_time, n_frames, lifetime, max_diameter, location).
+    area_radius, n_grains, rim_speed_local, rim_speed_lab, location, track); tracks: dict of
+    arrays per track (track, first_time, n_frames, lifetime, max_diameter, max_v_theta,
+    max_rim_speed_local, max_rim_speed_lab); front_inside (F,) bool, largest_per_frame (F,)
+    the mean diameter of each frame's 3 largest vortices (R4).
     """
 
     def __init__(self, atoms, params, reference=None, h=0.5e-6, sigma=0.6e-6, radius=2e-6,
@@ -798,6 +941,7 @@ class Vortices(Dm2Analysis):
         super()._prepare()
         self._rows = []
         self._count = np.zeros(self.n_frames, dtype=int)
+        self._inside = np.zeros(self.n_frames, dtype=bool)
         self._pending = []
         self._start_pool(self.n_frames)
         if not hasattr(self, "_prefetched"):
@@ -809,6 +953,7 @@ class Vortices(Dm2Analysis):
         i = self.frame_index
         job = self._prefetched.pop(i) if i in self._prefetched else self._search(frame)
         self._pending.append((i, frame.time, job))
+        self._inside[i] = front_inside(self.reference, frame, self.params.v)
 
     def _collect(self):
         """The found vortices of every frame, in frame order (waits for the workers; a line to
@@ -837,13 +982,14 @@ class Vortices(Dm2Analysis):
 
     _COLUMNS = ("frame", "time", "x", "y", "sign", "radius", "v_theta", "core_radius",
                 "circulation", "fit_r2", "radius_profile", "v_theta_profile", "area_radius",
-                "n_grains")
+                "n_grains", "rim_speed_local", "rim_speed_lab")
 
     def _conclude(self):
         self._collect()
         r = self.results
         r.time = self._time
         r.count = self._count
+        r.front_inside = self._inside
         vt = {c: np.array([row[c] for row in self._rows], dtype=np.float64)
               for c in self._COLUMNS}
         for c in ("frame", "sign", "n_grains"):
@@ -859,6 +1005,7 @@ class Vortices(Dm2Analysis):
         r.vortices = vt
         r.profiles = [(row["profile_r"], row["profile_vt"]) for row in self._rows]
         r.tracks = self._tracks(vt)
+        r.largest_per_frame = largest_per_frame(vt["frame"], vt["diameter"], self.n_frames)
 
     def _tracks(self, vt):
         ids = np.unique(vt["track"])
@@ -866,12 +1013,19 @@ class Vortices(Dm2Analysis):
         out = {"track": ids, "first_time": np.zeros(len(ids)), "n_frames": np.zeros(len(ids),
                                                                                       int),
                "lifetime": np.zeros(len(ids)), "max_diameter": np.zeros(len(ids))}
+        # the largest over each track of the speed readings (R3: over the vortex's lifetime)
+        maxima = {f"max_{c}": c for c in ("v_theta", "rim_speed_local", "rim_speed_lab")}
+        out.update({k: np.full(len(ids), np.nan) for k in maxima})
         for k, t in enumerate(ids):
             m = vt["track"] == t
             out["first_time"][k] = vt["time"][m].min()
             out["n_frames"][k] = m.sum()
             out["lifetime"][k] = m.sum() * dt
             out["max_diameter"][k] = np.nanmax(vt["diameter"][m])
+            for key, c in maxima.items():
+                vals = vt[c][m]
+                if np.isfinite(vals).any():
+                    out[key][k] = np.nanmax(vals)
         return out
 
     def at(self, time=None):
@@ -904,12 +1058,23 @@ class Vortices(Dm2Analysis):
         out["median_lifetime"] = float(np.median(tr["lifetime"][multi])) if multi.any() else (
             float(self.params.frame_interval) if len(tr["track"]) else np.nan)
         out["max_lifetime"] = float(tr["lifetime"].max()) if len(tr["track"]) else np.nan
+        # R4: the mean d of the 3 largest per frame, median over the frames with the front in
+        out["largest3_diameter"], out["largest3_frames"] = largest_diameter(
+            r.largest_per_frame, r.front_inside)
+        out["frames_front_inside"] = int(np.sum(r.front_inside))
         snap = self.at()
-        out["snapshot"] = [
-            {k: (vt[k][i].item() if hasattr(vt[k][i], "item") else vt[k][i])
-             for k in ("time", "x", "height", "diameter", "v_theta", "shear_rate",
-                       "core_radius", "location", "sign", "track")}
-            for i in snap[:5]]
+        out["snapshot"] = []
+        for i in snap[:5]:
+            item = {k: (vt[k][i].item() if hasattr(vt[k][i], "item") else vt[k][i])
+                    for k in ("time", "x", "height", "diameter", "v_theta", "rim_speed_local",
+                              "rim_speed_lab", "shear_rate", "core_radius", "location",
+                              "sign", "track")}
+            # R3: the speed readings over the vortex's lifetime (the largest over its track)
+            t = int(np.searchsorted(tr["track"], vt["track"][i]))
+            item["track_frames"] = int(tr["n_frames"][t])
+            for c in ("v_theta", "rim_speed_local", "rim_speed_lab"):
+                item[f"track_{c}"] = float(tr[f"max_{c}"][t])
+            out["snapshot"].append(item)
         if len(snap):
             out["snapshot_median_diameter"] = float(np.median(vt["diameter"][snap]))
             out["snapshot_count"] = int(len(snap))
