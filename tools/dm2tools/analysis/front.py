@@ -1,7 +1,7 @@
 """The shock front across the width over time (R2) and the shock speed U_s.
 
 Paper (Section IV, Fig. 6): at 14 ns after the 89 m/s impact "the wave front is nonuniform and
-located somewhere between 35 to 45 um from the impact end". Definition used
+located somewhere between 35 to 45 μm from the impact end". Definition used
 (lammps-pkg-dm2/doc/model.md §8, R2): the front is where the particle velocity, relative to the
 specimen's initial motion, crosses half its jump, per column across the width.
 
