@@ -11,6 +11,9 @@
                                                      one analysis, its summary and figures
     dm2 movie RUN [--out FILE] [--every N] [--fps F] the velocity field over time (mp4, GIF)
     dm2 calibrate ...                                the Hugoniot calibration (issue 5)
+    dm2 strips [--velocities 89 250]                 the shock-speed deficit taken apart on
+                                                     strips (dm2tools.strips; LAMMPS runs in
+                                                     out/strips/, the tables)
     dm2 anchors [--density F]                        porous copper's Hugoniot, the lattice's
                                                      sound speeds (anchors of R1, R2)
 
@@ -396,6 +399,9 @@ def build_parser():
 
     from .movie import add_parser as add_movie_parser
     add_movie_parser(sub, partial)
+
+    from .strips import add_parser as add_strips_parser
+    add_strips_parser(sub)
 
     from .anchors import GAMMA0, VELOCITIES
     p = sub.add_parser("anchors", help="independent anchors of R1 and R2: porous copper's "
