@@ -233,6 +233,11 @@ def slurm_time(text):
         raise argparse.ArgumentTypeError(str(err)) from None
 
 
+def cmd_specimen(args):
+    from .specimen import main as specimen_main
+    return specimen_main(args.data)
+
+
 def cmd_compare(args):
     from .compare import main as compare_main
 
@@ -422,6 +427,16 @@ def build_parser():
                         + " ".join(f"{v:g}" for v in VELOCITIES) + ")")
     p.add_argument("--json", action="store_true", help="print them as JSON")
     p.set_defaults(func=cmd_anchors)
+
+    p = sub.add_parser("specimen", help="how far a specimen's grains are stretched: its "
+                                        "same-grain pairs within 1.01 d, from the data file",
+                       description="For each specimen data file (build_polycrystal.in's "
+                                   "write_data, grains as molecule IDs): the same-grain pairs "
+                                   "closer than 1.01 d, their mean r/d and the fractions beyond "
+                                   "1.005 d and 1.009 d (dm2tools.specimen); one JSON line per "
+                                   "file.")
+    p.add_argument("data", nargs="+", help="specimen .data files")
+    p.set_defaults(func=cmd_specimen)
 
     sub.add_parser("calibrate", help="Hugoniot calibration of alpha (dm2tools.calibrate; "
                                      "`dm2 calibrate --help`)", add_help=False)
