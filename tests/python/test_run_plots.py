@@ -196,7 +196,7 @@ def test_movie_mp4(run, tmp_path):
 
 
 def test_overview_normalises_each_check_to_its_band(tmp_path):
-    runs = [fake_run(v, s, stress__pressure=p, freesurface__du_fs=du)
+    runs = [fake_run(v, s, stress__stress_yy_steady=p, freesurface__du_fs=du)
             for s, (p, du) in enumerate([(8.2e9, 14.0), (7.6e9, 12.0), (9.4e9, 16.5)])
             for v in (89, 250)]
     verdicts = val.evaluate_all(val.by_velocity(runs))

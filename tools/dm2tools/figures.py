@@ -278,13 +278,18 @@ def distributions(analysis, folder):
         i, k = r.selected[name]
         raw = r.samples[name]
         u = r.residual_samples[name] + raw.mean()
-        bins = np.histogram_bin_edges(np.concatenate([u, raw]),
-                                      bins=max(8, int(np.sqrt(len(u)) * 1.5)))
-        ax.hist(u, bins=bins, density=True, color="tab:blue", alpha=0.6,
-                label="less the grain's affine flow")
+        # a grain whose affine field is undetermined (its elements on one line: no residual)
+        # has no finite residual: its raw u_y alone is drawn
+        u = u[np.isfinite(u)]
+        both = np.concatenate([u, raw[np.isfinite(raw)]])
+        bins = np.histogram_bin_edges(both, bins=max(8, int(np.sqrt(max(len(u), len(raw)))
+                                                             * 1.5)))
+        if len(u):
+            ax.hist(u, bins=bins, density=True, color="tab:blue", alpha=0.6,
+                    label="less the grain's affine flow")
         ax.hist(raw, bins=bins, density=True, histtype="step", color="0.3", lw=1,
                 label="raw u_y")
-        m, sd = u.mean(), u.std()
+        m, sd = (u.mean(), u.std()) if len(u) else (0.0, 0.0)
         if sd > 0:
             xs = np.linspace(u.min() - sd, u.max() + sd, 200)
             ax.plot(xs, np.exp(-0.5 * ((xs - m) / sd) ** 2) / (sd * np.sqrt(2 * np.pi)), "k-",

@@ -413,7 +413,9 @@ def write_data(path, x, y, mol, width, d=D, T0=300.0, title="DM2 strip"):
     mol = np.broadcast_to(np.asarray(mol, dtype=np.int64), x.shape)
     n = len(x)
     yhi = float(y.max()) + 0.5 * d
-    rho = 8930.0 * element_area(d) / (math.pi * 0.25 * d * d)
+    from .copper import read_copper    # copper's density from copper.in, the only source
+
+    rho = read_copper().rho0 * element_area(d) / (math.pi * 0.25 * d * d)
     ids = np.arange(1, n + 1)
     g = "{:.17g}".format
     with open(path, "w") as f:
