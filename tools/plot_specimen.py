@@ -25,49 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from dm2tools.copper import COPPER
-
-
-def read_data(path):
-    """(box, atoms) of a write_data file: box = dict(xlo, xhi, ylo, yhi, zlo, zhi); atoms = dict
-    of arrays id, x, y, z, diameter, mol (mol from the `props` section, 0 if there is none),
-    sorted by id."""
-    lines = Path(path).read_text().splitlines()
-    box = {}
-    natoms = None
-    sections = {}
-    i = 0
-    while i < len(lines):
-        line = lines[i].split("#")[0].strip()
-        words = line.split()
-        if len(words) == 2 and words[1] == "atoms":
-            natoms = int(words[0])
-        elif len(words) == 4 and words[2:] == ["xlo", "xhi"]:
-            box["xlo"], box["xhi"] = float(words[0]), float(words[1])
-        elif len(words) == 4 and words[2:] == ["ylo", "yhi"]:
-            box["ylo"], box["yhi"] = float(words[0]), float(words[1])
-        elif len(words) == 4 and words[2:] == ["zlo", "zhi"]:
-            box["zlo"], box["zhi"] = float(words[0]), float(words[1])
-        elif len(words) == 1 and natoms is not None and words[0][0].isalpha():
-            rows = [lines[k].split() for k in range(i + 2, i + 2 + natoms)]
-            sections[words[0]] = rows
-            i += 1 + natoms
-        i += 1
-    if "Atoms" not in sections:
-        raise ValueError(f"{path}: no Atoms section")
-    a = np.array(sections["Atoms"], dtype=float)
-    # Atoms # sphere: id type diameter density x y z [ix iy iz]
-    order = np.argsort(a[:, 0])
-    a = a[order]
-    atoms = {"id": a[:, 0].astype(int), "diameter": a[:, 2], "x": a[:, 4], "y": a[:, 5],
-             "z": a[:, 6]}
-    if "props" in sections:
-        p = np.array(sections["props"], dtype=float)
-        p = p[np.argsort(p[:, 0])]
-        assert np.array_equal(p[:, 0].astype(int), atoms["id"]), "props IDs do not match Atoms"
-        atoms["mol"] = p[:, 1].astype(int)
-    else:
-        atoms["mol"] = np.zeros(len(a), dtype=int)
-    return box, atoms
+from dm2tools.specimen import read_data  # noqa: F401  (the one reader of a data file)
 
 
 def _bonds(x, y, width, rcut):

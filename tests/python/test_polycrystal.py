@@ -191,7 +191,7 @@ def test_grains_are_not_pre_stretched(small):
     at their natural spacing (the bounds above), from the data file alone."""
     from dm2tools import specimen
 
-    stats, _ = specimen.lattice_stretch(*specimen.read_data(small["dir"] / "small.data"))
+    stats, _ = specimen.lattice_stretch(*specimen.specimen_arrays(small["dir"] / "small.data"))
     # the lattice is what is measured: a perfect one has 3 nearest-neighbour pairs per element,
     # the grains here ~2.25 (boundaries, defects of the compaction); fewer than 2 would mean the
     # pairs of the lattice were missed
@@ -208,7 +208,7 @@ def test_the_first_anneal_alone_pre_stretches_the_grains(lmp, dm2_env, tmp_path)
     from dm2tools import specimen
 
     build(lmp, dm2_env, tmp_path, dict(SMALL, prefix="all", anneal="all"))
-    stats, _ = specimen.lattice_stretch(*specimen.read_data(tmp_path / "all.data"))
+    stats, _ = specimen.lattice_stretch(*specimen.specimen_arrays(tmp_path / "all.data"))
     assert stats["mean_r_over_d"] > PRESTRETCH_MEAN_MAX + 5e-4, stats
     assert stats["fraction_beyond_1.005d"] > 5 * PRESTRETCH_BEYOND_MAX, stats
     summary = json.loads((tmp_path / "all_summary.json").read_text())

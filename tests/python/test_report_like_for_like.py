@@ -10,7 +10,7 @@ import pytest
 from dm2tools import validation as val
 from dm2tools.anchors import lattice_sound_speeds, porous_hugoniot
 from dm2tools.report import build_report
-from test_validation_report import fake_run
+from test_validation_report import fake_run, table_line as line_of
 
 
 def like_for_like(v, seed, **over):
@@ -39,11 +39,6 @@ def like_for_like(v, seed, **over):
 @pytest.fixture
 def runs():
     return [like_for_like(v, s) for v in (89, 175, 250) for s in (11, 12)]
-
-
-def line_of(text, rid, v):
-    return next(line for line in text.splitlines() if line.startswith(f"| {rid} |")
-                and f", {v} m/s:" in line)
 
 
 def test_the_verdicts_read_the_new_headlines():

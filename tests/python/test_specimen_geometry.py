@@ -42,7 +42,7 @@ def write_lattice(path, s, nx=24, ny=20, lift_from=None, lift=0.004):
 @pytest.mark.parametrize("s", [1.0, 1.003, 1.007])
 def test_uniform_lattice(tmp_path, s):
     write_lattice(tmp_path / "a.data", s)
-    stats, r = specimen.lattice_stretch(*specimen.read_data(tmp_path / "a.data"))
+    stats, r = specimen.lattice_stretch(*specimen.specimen_arrays(tmp_path / "a.data"))
     assert np.allclose(r, s, rtol=1e-12, atol=0)     # round-off of positions of ~1e-5 m
     assert stats["fraction_beyond_1.005d"] == (1.0 if s > 1.005 else 0.0)
     assert stats["fraction_beyond_1.009d"] == 0.0
@@ -52,7 +52,7 @@ def test_pair_count_and_grains(tmp_path):
     """Every element has 6 neighbours; pairs across the two boundaries are left out. A slip that counted pairs of
     two grains, or dropped the periodic image, changes the count."""
     n = write_lattice(tmp_path / "a.data", 1.0)
-    stats, _ = specimen.lattice_stretch(*specimen.read_data(tmp_path / "a.data"))
+    stats, _ = specimen.lattice_stretch(*specimen.specimen_arrays(tmp_path / "a.data"))
     ny = 20
     # horizontal: 24 per row (periodic); diagonal: 2 per element below the top row
     all_pairs = 3 * n - 2 * 24
@@ -70,7 +70,7 @@ def test_a_lifted_half_is_seen(tmp_path):
     that share of the stretch. A slip in the distance (no periodic wrap in x, the wrong
     diameter) or in the grain test moves these."""
     write_lattice(tmp_path / "a.data", 1.0, lift_from=8)
-    stats, r = specimen.lattice_stretch(*specimen.read_data(tmp_path / "a.data"))
+    stats, r = specimen.lattice_stretch(*specimen.specimen_arrays(tmp_path / "a.data"))
     rs = np.sqrt(0.25 + (np.sqrt(3) / 2 + 0.004) ** 2)
     assert np.isclose(stats["max_r_over_d"], rs, rtol=1e-12)
     n_lifted = 2 * 24 - 2
@@ -83,4 +83,4 @@ def test_data_without_molecules_is_refused(tmp_path):
     text = (tmp_path / "a.data").read_text().split("\nprops")[0]
     (tmp_path / "b.data").write_text(text)
     with pytest.raises(ValueError, match="no molecule IDs"):
-        specimen.read_data(tmp_path / "b.data")
+        specimen.specimen_arrays(tmp_path / "b.data")

@@ -269,8 +269,7 @@ def dispersion_lines(groups):
          "bootstrap (m/s) | Δu_p/u_p (R7) | its error | Re (R9) | its error |",
          "|---|---|---|---|---|---|---|---|---|---|---|"]
     for v, ms in groups.items():
-        def q(path, scale=1.0, digits=3):
-            return fmt_stats(stats(get(m, path) for m in ms), scale, digits)
+        q = column_stats(ms)
         L.append(f"| {v} | {len(ms)} | {q('freesurface.n_median')} | {q('freesurface.du_fs')} | "
                  f"{q('freesurface.du_fs_se', 1, 2)} | {q('freesurface.du_fs_rse', 1, 2)} | "
                  f"{q('freesurface.du_fs_se_bootstrap', 1, 2)} | "
@@ -278,6 +277,14 @@ def dispersion_lines(groups):
                  f"{q('freesurface.du_p_over_up_se', 1, 2)} | {q('reynolds.re', 1, 2)} | "
                  f"{q('reynolds.re_se', 1, 2)} |")
     return L
+
+
+def column_stats(ms, digits=3):
+    """``q(path, scale=1.0, digits=digits)``: the mean ± standard deviation over the runs
+    ``ms`` of the metric at ``path``, formatted for a table cell."""
+    def q(path, scale=1.0, digits=digits):
+        return fmt_stats(stats(get(m, path) for m in ms), scale, digits)
+    return q
 
 
 def anchor_numbers(groups):
@@ -314,10 +321,7 @@ def anchor_lines(a, groups):
          "ρ00 (c0 + s u_p) u_p (GPa) | runs: U_s (R2's fit + v, m/s) | runs: −σyy steady "
          "(GPa) | runs: ρ00 U_s v (GPa) |", "|---|---|---|---|---|---|---|---|---|"]
     for key, r in a["by_velocity"].items():
-        ms = groups.get(int(round(r["up"])), [])
-
-        def q(path, scale=1.0, digits=4):
-            return fmt_stats(stats(get(m, path) for m in ms), scale, digits)
+        q = column_stats(groups.get(int(round(r["up"])), []), digits=4)
         L.append(f"| {key} | {r['porous_us']:.4g} | {r['porous_pressure'] * GPA:.3g} | "
                  f"{r['solid_us']:.4g} | {r['solid_pressure'] * GPA:.3g} | "
                  f"{r['solid_speed_porous_density_pressure'] * GPA:.3g} | "

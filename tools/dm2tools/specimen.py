@@ -15,6 +15,7 @@ Geometry alone: nothing here needs LAMMPS (``dm2 specimen FILE.data``).
 
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -26,51 +27,60 @@ BEYOND = (1.005, 1.009)
 
 
 def read_data(path):
-    """Positions (m), grain IDs, diameter (m) and the periodic x extent of a 2D data file.
-
-    Returns ``(xy (n, 2), mol (n,), d, (xlo, xhi))``; the molecule IDs come from the section
-    of ``fix props`` (``props # mol temperature``) that ``build_polycrystal.in`` writes.
-    """
-    lines = open(path).read().splitlines()
-    xlo = xhi = None
-    atoms = {}
-    mol = {}
+    """(box, atoms) of a write_data file: box = dict(xlo, xhi, ylo, yhi, zlo, zhi); atoms = dict
+    of arrays id, x, y, z, diameter, mol (mol from the `props` section, 0 if there is none),
+    sorted by id."""
+    lines = Path(path).read_text().splitlines()
+    box = {}
+    natoms = None
+    sections = {}
     i = 0
-    n = len(lines)
-    while i < n:
-        s = lines[i].strip()
-        if s.endswith("xlo xhi"):
-            xlo, xhi = (float(t) for t in s.split()[:2])
-        head = s.split("#")[0].strip()
-        if head in ("Atoms", "props") and i + 1 < n:
-            section = head
-            if section == "Atoms" and "sphere" not in s:
-                raise ValueError(f"{path}: Atoms section is '{s}', need atom_style sphere")
-            if section == "props" and "mol" not in s.split("#", 1)[-1].split():
-                raise ValueError(f"{path}: section '{s}' holds no mol column")
-            cols = s.split("#", 1)[-1].split() if section == "props" else None
-            i += 2
-            while i < n and lines[i].strip():
-                t = lines[i].split()
-                if section == "Atoms":   # id type diameter density x y z [ix iy iz]
-                    atoms[int(t[0])] = (float(t[2]), float(t[4]), float(t[5]))
-                else:
-                    mol[int(t[0])] = int(float(t[1 + cols.index("mol")]))
-                i += 1
-            continue
+    while i < len(lines):
+        line = lines[i].split("#")[0].strip()
+        words = line.split()
+        if len(words) == 2 and words[1] == "atoms":
+            natoms = int(words[0])
+        elif len(words) == 4 and words[2:] == ["xlo", "xhi"]:
+            box["xlo"], box["xhi"] = float(words[0]), float(words[1])
+        elif len(words) == 4 and words[2:] == ["ylo", "yhi"]:
+            box["ylo"], box["yhi"] = float(words[0]), float(words[1])
+        elif len(words) == 4 and words[2:] == ["zlo", "zhi"]:
+            box["zlo"], box["zhi"] = float(words[0]), float(words[1])
+        elif len(words) == 1 and natoms is not None and words[0][0].isalpha():
+            rows = [lines[k].split() for k in range(i + 2, i + 2 + natoms)]
+            sections[words[0]] = rows
+            i += 1 + natoms
         i += 1
-    if not atoms:
+    if "Atoms" not in sections:
         raise ValueError(f"{path}: no Atoms section")
-    if not mol:
+    a = np.array(sections["Atoms"], dtype=float)
+    # Atoms # sphere: id type diameter density x y z [ix iy iz]
+    order = np.argsort(a[:, 0])
+    a = a[order]
+    atoms = {"id": a[:, 0].astype(int), "diameter": a[:, 2], "x": a[:, 4], "y": a[:, 5],
+             "z": a[:, 6]}
+    if "props" in sections:
+        p = np.array(sections["props"], dtype=float)
+        p = p[np.argsort(p[:, 0])]
+        assert np.array_equal(p[:, 0].astype(int), atoms["id"]), "props IDs do not match Atoms"
+        atoms["mol"] = p[:, 1].astype(int)
+    else:
+        atoms["mol"] = np.zeros(len(a), dtype=int)
+    return box, atoms
+
+
+def specimen_arrays(path):
+    """Positions (n, 2), grain IDs, the element diameter and the periodic x extent of a 2D
+    specimen data file (:func:`read_data`), for :func:`lattice_stretch`; a file without the
+    grains' molecule IDs, or with elements of several diameters, is refused."""
+    box, atoms = read_data(path)
+    if not atoms["mol"].any():
         raise ValueError(f"{path}: no molecule IDs (section 'props # mol ...' of fix props)")
-    if xlo is None:
-        raise ValueError(f"{path}: no 'xlo xhi' line")
-    ids = np.array(sorted(atoms))
-    a = np.array([atoms[k] for k in ids])
-    diam = np.unique(a[:, 0])
+    diam = np.unique(atoms["diameter"])
     if diam.size != 1:
         raise ValueError(f"{path}: elements of {diam.size} diameters; the lattice has one")
-    return a[:, 1:3], np.array([mol[k] for k in ids]), float(diam[0]), (xlo, xhi)
+    return (np.column_stack([atoms["x"], atoms["y"]]), atoms["mol"], float(diam[0]),
+            (box["xlo"], box["xhi"]))
 
 
 def lattice_stretch(xy, mol, d, xbox, near=NEAR, beyond=BEYOND):
@@ -102,7 +112,7 @@ def main(argv=None):
               "beyond 1.005 d and 1.009 d (JSON, one object per file)")
         return 0 if argv else 2
     for path in argv:
-        stats, _ = lattice_stretch(*read_data(path))
+        stats, _ = lattice_stretch(*specimen_arrays(path))
         print(json.dumps({"file": path, **stats}))
     return 0
 
