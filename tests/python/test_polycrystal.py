@@ -472,11 +472,10 @@ FACE_MEAN_UM, FACE_MAX_UM = 0.03, 0.15
 
 def face_offsets(box, atoms):
     """Over 2 um columns, the height of each column's lowest element centre above the
-    specimen's lowest (m)."""
-    width = box["xhi"] - box["xlo"]
-    nb = int(math.floor(width / (2.0 * D) + 1e-9))
-    col = np.minimum(np.floor((atoms["x"] - box["xlo"]) / width * nb).astype(int), nb - 1)
-    return np.array([atoms["y"][col == k].min() for k in range(nb)]) - atoms["y"].min()
+    specimen's lowest (m): dm2tools.specimen's, what `dm2 specimen` reports."""
+    from dm2tools.specimen import face_offsets as offsets
+
+    return offsets(box, atoms, D)
 
 
 def test_impact_face_is_flat(small):

@@ -78,6 +78,22 @@ def test_a_lifted_half_is_seen(tmp_path):
     assert np.isclose(stats["mean_r_over_d"], 1 + n_lifted * (rs - 1) / r.size, rtol=1e-12)
 
 
+def test_face_offsets(tmp_path):
+    """The lattice's bottom row is a plane: every column's lowest element at 0. Without the
+    bottom-row elements of the first 2 um column, that column's lowest is the next row, sqrt(3)/2
+    d up: the largest offset is that, the mean that over the 12 columns (24 d / 2 d). A slip in
+    the columns (their number, x not taken from xlo) or the reference height moves these."""
+    write_lattice(tmp_path / "a.data", 1.0)
+    box, atoms = specimen.read_data(tmp_path / "a.data")
+    assert np.allclose(specimen.face_offsets(box, atoms), 0.0, atol=1e-18)
+    keep = ~((atoms["y"] < 0.1 * D) & (atoms["x"] < 2 * D - 1e-9))
+    cut = {k: v[keep] for k, v in atoms.items()}
+    off = specimen.face_offsets(box, cut)
+    assert off.size == 12
+    assert np.isclose(off.max(), np.sqrt(3) / 2 * D, rtol=1e-12)
+    assert np.isclose(off.mean(), np.sqrt(3) / 2 * D / 12, rtol=1e-12)
+
+
 def test_data_without_molecules_is_refused(tmp_path):
     write_lattice(tmp_path / "a.data", 1.0)
     text = (tmp_path / "a.data").read_text().split("\nprops")[0]

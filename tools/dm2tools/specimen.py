@@ -14,6 +14,7 @@ Geometry alone: nothing here needs LAMMPS (``dm2 specimen FILE.data``).
 """
 
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -83,6 +84,17 @@ def specimen_arrays(path):
             (box["xlo"], box["xhi"]))
 
 
+def face_offsets(box, atoms, d=None):
+    """The impact face: over columns ~2 d wide (floor(width / 2d) of them), the height of each
+    column's lowest element centre above the specimen's lowest (m); 0 everywhere for a face
+    that is a plane. ``d`` the element diameter (default the file's)."""
+    d = float(np.max(atoms["diameter"])) if d is None else d
+    width = box["xhi"] - box["xlo"]
+    nb = int(math.floor(width / (2.0 * d) + 1e-9))
+    col = np.minimum(np.floor((atoms["x"] - box["xlo"]) / width * nb).astype(int), nb - 1)
+    return np.array([atoms["y"][col == k].min() for k in range(nb)]) - atoms["y"].min()
+
+
 def lattice_stretch(xy, mol, d, xbox, near=NEAR, beyond=BEYOND):
     """The distances r/d of the same-grain pairs closer than ``near d`` (periodic in x)."""
     xlo, xhi = xbox
@@ -109,11 +121,15 @@ def main(argv=None):
     if not argv or argv[0] in ("-h", "--help"):
         print("usage: dm2 specimen FILE.data [FILE.data ...]\n"
               "the same-grain pairs within 1.01 d of each specimen: mean r/d, fractions "
-              "beyond 1.005 d and 1.009 d (JSON, one object per file)")
+              "beyond 1.005 d and 1.009 d; the impact face's flatness, the mean and largest "
+              "height of the lowest element of ~2 d columns above the lowest (JSON, one "
+              "object per file)")
         return 0 if argv else 2
     for path in argv:
         stats, _ = lattice_stretch(*specimen_arrays(path))
-        print(json.dumps({"file": path, **stats}))
+        face = face_offsets(*read_data(path))
+        print(json.dumps({"file": str(path), **stats, "face_mean_m": float(face.mean()),
+                          "face_max_m": float(face.max())}))
     return 0
 
 
